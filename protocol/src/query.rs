@@ -1,0 +1,94 @@
+//! Request/reply over zenoh queryables with JSON bodies, and the error convention every queryable shares:
+//! an error is a `reply_err` whose payload is an [`ErrorReply`].
+
+use std::time::Duration;
+
+use serde::{de::DeserializeOwned, Serialize};
+use zenoh::query::Query;
+use zenoh::Session;
+
+use crate::codec::{decode_json, encode_json, json_encoding};
+use crate::msg::{ErrorReply, ERROR_SCHEMA};
+
+/// Why a query did not produce the expected reply.
+#[derive(Debug, thiserror::Error)]
+pub enum QueryError {
+    #[error("no reply on {key} within {timeout:?} (is the component running and reachable?)")]
+    NoReply { key: String, timeout: Duration },
+    #[error("{key} answered with an error: {reply}")]
+    Remote { key: String, reply: ErrorReply },
+    #[error("{key} replied with a payload that does not decode: {reason}")]
+    Decode { key: String, reason: String },
+    #[error("zenoh: {0}")]
+    Zenoh(String),
+}
+
+impl QueryError {
+    /// The remote error, when the queryable answered with one.
+    pub fn remote(&self) -> Option<&ErrorReply> {
+        match self {
+            Self::Remote { reply, .. } => Some(reply),
+            _ => None,
+        }
+    }
+}
+
+/// Send a query to `key` (the selector may carry parameters) with an optional JSON body, and decode the
+/// first reply as `Resp`. `timeout` bounds the whole query; long jobs use the job pattern instead.
+pub async fn get_json<Req: Serialize, Resp: DeserializeOwned>(
+    session: &Session,
+    selector: &str,
+    body: Option<(&str, &Req)>,
+    timeout: Duration,
+) -> Result<Resp, QueryError> {
+    let mut get = session.get(selector).timeout(timeout);
+    if let Some((schema, req)) = body {
+        get = get.payload(encode_json(req)).encoding(json_encoding(schema));
+    }
+    let replies = get.await.map_err(|e| QueryError::Zenoh(e.to_string()))?;
+    let key = selector.to_string();
+    match replies.recv_async().await {
+        Ok(reply) => match reply.result() {
+            Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
+                .map_err(|e| QueryError::Decode { key, reason: e.to_string() }),
+            Err(err) => {
+                let bytes = err.payload().to_bytes();
+                let reply = serde_json::from_slice::<ErrorReply>(&bytes).unwrap_or_else(|_| {
+                    ErrorReply::new("unknown", String::from_utf8_lossy(&bytes).into_owned())
+                });
+                Err(QueryError::Remote { key, reply })
+            }
+        },
+        Err(_) => Err(QueryError::NoReply { key, timeout }),
+    }
+}
+
+/// Reply to `query` with `value` as JSON under `schema`.
+pub async fn reply_json<T: Serialize>(query: &Query, schema: &str, value: &T) {
+    let res = query.reply(query.key_expr().clone(), encode_json(value)).encoding(json_encoding(schema)).await;
+    if let Err(e) = res {
+        tracing::warn!(key = %query.key_expr(), "could not send reply: {e}");
+    }
+}
+
+/// Reply to `query` with an error.
+pub async fn reply_error(query: &Query, err: &ErrorReply) {
+    tracing::debug!(key = %query.key_expr(), "error reply: {err}");
+    if let Err(e) = query.reply_err(encode_json(err)).encoding(json_encoding(ERROR_SCHEMA)).await {
+        tracing::warn!(key = %query.key_expr(), "could not send error reply: {e}");
+    }
+}
+
+/// Decode a query's JSON body as `T`; an absent body gives `T::default()`.
+pub fn query_body<T: DeserializeOwned + Default>(
+    query: &Query,
+    type_name: &'static str,
+) -> Result<T, ErrorReply> {
+    match query.payload() {
+        None => Ok(T::default()),
+        Some(p) if p.is_empty() => Ok(T::default()),
+        Some(p) => {
+            decode_json(&p.to_bytes(), type_name).map_err(|e| ErrorReply::new("bad_request", e.to_string()))
+        }
+    }
+}
