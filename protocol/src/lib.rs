@@ -7,7 +7,8 @@
 //!   every payload;
 //! - [`session`] and [`cli`]: the session setup and flag set every binary shares, liveliness tokens, and a
 //!   loopback-only session for tests;
-//! - [`query`]: request/reply with JSON bodies and the shared error convention.
+//! - [`query`]: request/reply with JSON bodies and the shared error convention;
+//! - [`robot_client`]: the synchronous client of the robot keys every stage uses.
 //!
 //! `docs/protocol.md` documents every key, payload and schema.
 
@@ -17,6 +18,7 @@ pub mod error;
 pub mod keys;
 pub mod msg;
 pub mod query;
+pub mod robot_client;
 pub mod session;
 
 pub use cli::CommonArgs;

@@ -46,20 +46,42 @@ pub async fn get_json<Req: Serialize, Resp: DeserializeOwned>(
         get = get.payload(encode_json(req)).encoding(json_encoding(schema));
     }
     let replies = get.await.map_err(|e| QueryError::Zenoh(e.to_string()))?;
+    decode_first_reply(selector, replies.recv_async().await.ok(), timeout)
+}
+
+/// [`get_json`] for synchronous callers (control threads); must not be called from a single-threaded
+/// async runtime.
+pub fn get_json_blocking<Req: Serialize, Resp: DeserializeOwned>(
+    session: &Session,
+    selector: &str,
+    body: Option<(&str, &Req)>,
+    timeout: Duration,
+) -> Result<Resp, QueryError> {
+    use zenoh::Wait;
+    let mut get = session.get(selector).timeout(timeout);
+    if let Some((schema, req)) = body {
+        get = get.payload(encode_json(req)).encoding(json_encoding(schema));
+    }
+    let replies = get.wait().map_err(|e| QueryError::Zenoh(e.to_string()))?;
+    decode_first_reply(selector, replies.recv().ok(), timeout)
+}
+
+fn decode_first_reply<Resp: DeserializeOwned>(
+    selector: &str,
+    reply: Option<zenoh::query::Reply>,
+    timeout: Duration,
+) -> Result<Resp, QueryError> {
     let key = selector.to_string();
-    match replies.recv_async().await {
-        Ok(reply) => match reply.result() {
-            Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
-                .map_err(|e| QueryError::Decode { key, reason: e.to_string() }),
-            Err(err) => {
-                let bytes = err.payload().to_bytes();
-                let reply = serde_json::from_slice::<ErrorReply>(&bytes).unwrap_or_else(|_| {
-                    ErrorReply::new("unknown", String::from_utf8_lossy(&bytes).into_owned())
-                });
-                Err(QueryError::Remote { key, reply })
-            }
-        },
-        Err(_) => Err(QueryError::NoReply { key, timeout }),
+    let Some(reply) = reply else { return Err(QueryError::NoReply { key, timeout }) };
+    match reply.result() {
+        Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
+            .map_err(|e| QueryError::Decode { key, reason: e.to_string() }),
+        Err(err) => {
+            let bytes = err.payload().to_bytes();
+            let reply = serde_json::from_slice::<ErrorReply>(&bytes)
+                .unwrap_or_else(|_| ErrorReply::new("unknown", String::from_utf8_lossy(&bytes).into_owned()));
+            Err(QueryError::Remote { key, reply })
+        }
     }
 }
 

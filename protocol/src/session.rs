@@ -100,3 +100,24 @@ pub async fn wait_alive(session: &Session, key_expr: &str, timeout: Duration) ->
         tokio::time::sleep(Duration::from_millis(50)).await;
     }
 }
+
+/// Declare a publisher for a control-rate stream (state, command, disturbance): express (no batching,
+/// so a 1 kHz sample leaves at once) at real-time priority. `block` selects congestion control: lockstep
+/// streams must never lose a sample (block); real-time streams must never stall the loop (drop).
+pub fn declare_control_publisher(
+    session: &Session,
+    key: String,
+    encoding: zenoh::bytes::Encoding,
+    block: bool,
+) -> Result<zenoh::pubsub::Publisher<'static>, ProtocolError> {
+    use zenoh::qos::{CongestionControl, Priority};
+    use zenoh::Wait;
+    let cc = if block { CongestionControl::Block } else { CongestionControl::Drop };
+    Ok(session
+        .declare_publisher(key)
+        .encoding(encoding)
+        .express(true)
+        .priority(Priority::RealTime)
+        .congestion_control(cc)
+        .wait()?)
+}

@@ -1,0 +1,190 @@
+//! A synchronous client of the robot keys, for control threads: everything that talks to a robot (the
+//! executor, the teach recorder, the simulated human, the conformance check, tests) goes through it.
+//!
+//! It works the same against the simulated plant and a real robot bridge. In lockstep the caller answers
+//! every state `k` with a command carrying `seq = k`; in real time it answers the newest state it has.
+
+use std::time::{Duration, Instant};
+
+use zenoh::handlers::FifoChannelHandler;
+use zenoh::pubsub::{Publisher, Subscriber};
+use zenoh::sample::Sample;
+use zenoh::{Session, Wait};
+
+use crate::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrWriter};
+use crate::error::ProtocolError;
+use crate::keys::Keys;
+use crate::msg::robot::{
+    schema, ClockMode, Disturbance, ModeRequest, ModeStatus, ResetRequest, RobotCommand, RobotInfo,
+    RobotMode, RobotState,
+};
+use crate::query::{get_json_blocking, QueryError};
+use crate::session::declare_control_publisher;
+
+/// Queue length for incoming states: 2 s at 1 kHz, so a briefly busy client loses nothing in lockstep.
+const STATE_QUEUE: usize = 2048;
+
+/// A connection to one robot.
+pub struct RobotClient {
+    session: Session,
+    keys: Keys,
+    info: RobotInfo,
+    states: Subscriber<FifoChannelHandler<Sample>>,
+    commands: Publisher<'static>,
+    disturbances: Publisher<'static>,
+    writer: CdrWriter,
+    state: RobotState,
+    /// Query timeout for info and mode requests.
+    pub query_timeout: Duration,
+}
+
+impl RobotClient {
+    /// Wait up to `timeout` for the robot's info queryable to answer, then subscribe to its state.
+    pub fn connect(session: &Session, keys: &Keys, timeout: Duration) -> Result<Self, QueryError> {
+        let deadline = Instant::now() + timeout;
+        let info: RobotInfo = loop {
+            let left = deadline.saturating_duration_since(Instant::now()).min(Duration::from_secs(2));
+            match get_json_blocking::<(), RobotInfo>(
+                session,
+                &keys.info(),
+                None,
+                left.max(Duration::from_millis(100)),
+            ) {
+                Ok(info) => break info,
+                Err(QueryError::NoReply { .. }) if Instant::now() < deadline => {
+                    std::thread::sleep(Duration::from_millis(50))
+                }
+                Err(QueryError::NoReply { key, .. }) => return Err(QueryError::NoReply { key, timeout }),
+                Err(e) => return Err(e),
+            }
+        };
+        let zerr = |e: ProtocolError| QueryError::Zenoh(e.to_string());
+        let block = info.clock == ClockMode::Lockstep;
+        let states = session
+            .declare_subscriber(keys.state())
+            .with(zenoh::handlers::FifoChannel::new(STATE_QUEUE))
+            .wait()
+            .map_err(|e| QueryError::Zenoh(e.to_string()))?;
+        let commands =
+            declare_control_publisher(session, keys.command(), cdr_encoding::<RobotCommand>(), block)
+                .map_err(zerr)?;
+        let disturbances =
+            declare_control_publisher(session, keys.disturbance(), cdr_encoding::<Disturbance>(), block)
+                .map_err(zerr)?;
+        let dof = info.dof();
+        Ok(Self {
+            session: session.clone(),
+            keys: keys.clone(),
+            info,
+            states,
+            commands,
+            disturbances,
+            writer: CdrWriter::new(),
+            state: RobotState::zeroed(dof),
+            query_timeout: Duration::from_secs(5),
+        })
+    }
+
+    pub fn info(&self) -> &RobotInfo {
+        &self.info
+    }
+    pub fn keys(&self) -> &Keys {
+        &self.keys
+    }
+    pub fn dof(&self) -> usize {
+        self.info.dof()
+    }
+    /// The last state received.
+    pub fn state(&self) -> &RobotState {
+        &self.state
+    }
+
+    /// Block until the next state arrives (or `timeout` passes: `Ok(None)`). A sample that does not decode
+    /// is an error; the previous state stays.
+    pub fn next_state(&mut self, timeout: Duration) -> Result<Option<&RobotState>, ProtocolError> {
+        match self.states.recv_timeout(timeout) {
+            Ok(Some(sample)) => {
+                check_cdr_encoding::<RobotState>(sample.encoding())?;
+                decode_cdr_into(&sample.payload().to_bytes(), &mut self.state)?;
+                Ok(Some(&self.state))
+            }
+            Ok(None) => Ok(None),
+            Err(e) => Err(ProtocolError::Zenoh(e.to_string())),
+        }
+    }
+
+    /// Wait for the next state with `seq >= min_seq`, skipping older (republished) ones.
+    pub fn state_at_least(
+        &mut self,
+        min_seq: u64,
+        timeout: Duration,
+    ) -> Result<Option<&RobotState>, ProtocolError> {
+        let deadline = Instant::now() + timeout;
+        loop {
+            let left = deadline.saturating_duration_since(Instant::now());
+            if left.is_zero() {
+                return Ok(None);
+            }
+            match self.next_state(left)? {
+                Some(s) if s.seq >= min_seq => return Ok(Some(&self.state)),
+                Some(_) => continue,
+                None => return Ok(None),
+            }
+        }
+    }
+
+    /// Drop queued states and wait for a fresh one: the robot's present state.
+    pub fn fresh_state(&mut self, timeout: Duration) -> Result<Option<&RobotState>, ProtocolError> {
+        while let Ok(Some(_)) = self.states.try_recv() {}
+        self.next_state(timeout)
+    }
+
+    /// States waiting in the queue.
+    pub fn queued_states(&self) -> usize {
+        self.states.len()
+    }
+
+    /// Send a command (encoded into a reused buffer).
+    pub fn send(&mut self, cmd: &RobotCommand) -> Result<(), ProtocolError> {
+        let bytes = encode_cdr(cmd, &mut self.writer);
+        self.commands.put(bytes.to_vec()).wait()?;
+        Ok(())
+    }
+
+    /// Send raw bytes on the command key (for conformance checks of malformed input).
+    pub fn send_raw(&self, bytes: Vec<u8>) -> Result<(), ProtocolError> {
+        self.commands.put(bytes).wait()?;
+        Ok(())
+    }
+
+    /// Apply external joint torques (simulation only).
+    pub fn disturb(&mut self, d: &Disturbance) -> Result<(), ProtocolError> {
+        let bytes = encode_cdr(d, &mut self.writer);
+        self.disturbances.put(bytes.to_vec()).wait()?;
+        Ok(())
+    }
+
+    fn mode_query(&self, req: &ModeRequest) -> Result<ModeStatus, QueryError> {
+        get_json_blocking(
+            &self.session,
+            &self.keys.mode(),
+            Some((schema::MODE_REQUEST, req)),
+            self.query_timeout,
+        )
+    }
+
+    /// Switch the robot's mode.
+    pub fn set_mode(&self, mode: RobotMode) -> Result<ModeStatus, QueryError> {
+        self.mode_query(&ModeRequest { mode: Some(mode), reset: None })
+    }
+
+    /// Read mode, counters and the last rejection.
+    pub fn status(&self) -> Result<ModeStatus, QueryError> {
+        get_json_blocking::<(), _>(&self.session, &self.keys.mode(), None, self.query_timeout)
+    }
+
+    /// Simulation only: teleport the arm to `q` at rest (mode hold).
+    pub fn reset(&self, q: &[f64]) -> Result<ModeStatus, QueryError> {
+        self.mode_query(&ModeRequest { mode: None, reset: Some(ResetRequest { q: q.to_vec(), qd: None }) })
+    }
+}
