@@ -1,0 +1,130 @@
+//! `plant-sim`: the simulated KUKA LWR 4+ as a zenoh node, plus two tools that check robots and models.
+
+use std::io::IsTerminal;
+use std::time::Duration;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use plant_sim::conformance::{self, ConformanceOptions};
+use plant_sim::dynamics_cli::{self, DynamicsArgs};
+use plant_sim::node::{self, NodeOptions};
+use plant_sim::plant::Plant;
+use plant_sim::PlantArgs;
+use protocol::msg::robot::ClockMode;
+use protocol::CommonArgs;
+
+#[derive(Parser)]
+#[command(name = "plant-sim", version, about = "The simulated KUKA LWR 4+ robot of reach", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Serve the simulated robot on the robot keys (reach/robot/{robot}/...) until Ctrl-C.
+    Run(RunArgs),
+    /// Read JSON lines {q, qd, tau | qdd} on stdin, write forward or inverse dynamics as JSON lines.
+    Dynamics(DynamicsArgs),
+    /// Exercise any robot on the bus (simulated or real) and report what it honours; exit 1 on a failure.
+    Conformance(ConformanceArgs),
+}
+
+#[derive(clap::Args)]
+struct RunArgs {
+    #[command(flatten)]
+    zenoh: CommonArgs,
+    #[command(flatten)]
+    plant: PlantArgs,
+    /// lockstep: integrate one period per command (deterministic); realtime: integrate on the wall clock.
+    #[arg(long, value_enum, default_value = "lockstep")]
+    clock: Clock,
+    /// Real time: hold the arm after this long without a command [ms].
+    #[arg(long, default_value_t = 20.0, value_name = "MS")]
+    watchdog_ms: f64,
+    /// Lockstep: republish the current state this often while waiting for a command [ms].
+    #[arg(long, default_value_t = 50.0, value_name = "MS")]
+    republish_ms: f64,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Clock {
+    Lockstep,
+    Realtime,
+}
+
+#[derive(clap::Args)]
+struct ConformanceArgs {
+    #[command(flatten)]
+    zenoh: CommonArgs,
+    /// How long to wait for the robot to answer its info query [s].
+    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    timeout: f64,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+fn positive_ms(name: &str, ms: f64) -> anyhow::Result<Duration> {
+    anyhow::ensure!(ms.is_finite() && ms > 0.0, "--{name} must be a positive number of milliseconds, got {ms}");
+    Ok(Duration::from_secs_f64(ms / 1e3))
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    protocol::cli::init_tracing();
+    match Cli::parse().command {
+        Command::Run(args) => {
+            let (model, settings) = args.plant.to_settings()?;
+            let plant = Plant::new(model, settings)?;
+            let keys = args.zenoh.keys()?;
+            let options = NodeOptions {
+                clock: match args.clock {
+                    Clock::Lockstep => ClockMode::Lockstep,
+                    Clock::Realtime => ClockMode::Realtime,
+                },
+                watchdog_timeout: positive_ms("watchdog-ms", args.watchdog_ms)?,
+                republish_interval: positive_ms("republish-ms", args.republish_ms)?,
+                instance: keys.robot().to_string(),
+            };
+            let session = protocol::session::open(&args.zenoh).await?;
+            let ctrl_c = async {
+                let _ = tokio::signal::ctrl_c().await;
+                tracing::info!("Ctrl-C: stopping");
+            };
+            node::serve(session, keys, plant, options, ctrl_c).await?;
+            Ok(())
+        }
+        Command::Dynamics(args) => {
+            if std::io::stdin().is_terminal() {
+                eprintln!("plant-sim dynamics: reading JSON lines on stdin, e.g. {{\"q\":[0,0,0,0,0,0,0],\"qd\":[0,0,0,0,0,0,0],\"qdd\":[0,0,0,0,0,0,0]}}");
+            }
+            let stdin = std::io::stdin().lock();
+            let stdout = std::io::stdout().lock();
+            let bad = dynamics_cli::run(&args, stdin, stdout)?;
+            if bad > 0 {
+                eprintln!("plant-sim dynamics: {bad} input line(s) had errors (see their output lines)");
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+        Command::Conformance(args) => {
+            let keys = args.zenoh.keys()?;
+            let session = protocol::session::open(&args.zenoh).await?;
+            let options = ConformanceOptions { connect_timeout: Duration::from_secs_f64(args.timeout), start: None };
+            let report = tokio::task::spawn_blocking(move || conformance::run(&session, &keys, &options))
+                .await
+                .context("conformance thread")?
+                .map_err(|e| anyhow::anyhow!(e))?;
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!("{report}");
+            }
+            if !report.passed() {
+                std::process::exit(1);
+            }
+            Ok(())
+        }
+    }
+}

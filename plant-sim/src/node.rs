@@ -1,0 +1,398 @@
+//! The plant's zenoh wiring: the robot keys served by a control thread that owns the [`Plant`].
+//!
+//! Subscribers and queryables only forward events into the control thread's queue; the thread alone
+//! touches the plant, so the physics needs no locks and the loop never waits on the network in real
+//! time. See `docs/protocol.md` for the keys and payloads.
+
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::time::{Duration, Instant};
+
+use protocol::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrMessage, CdrWriter};
+use protocol::msg::robot::{
+    schema, ClockMode, Disturbance, ModeRequest, ModeStatus, RobotCommand, RobotInfo, RobotState,
+};
+use protocol::msg::ErrorReply;
+use protocol::query::{query_body, reply_error, reply_json};
+use protocol::session::{declare_alive, declare_control_publisher};
+use protocol::zenoh::bytes::{Encoding, ZBytes};
+use protocol::zenoh::pubsub::Publisher;
+use protocol::zenoh::{Session, Wait};
+use protocol::Keys;
+
+use crate::clock::{mode_is_commanded, seq_verdict, RealtimeMonitor, SeqVerdict};
+use crate::plant::Plant;
+
+/// How the node runs the plant.
+#[derive(Clone, Debug)]
+pub struct NodeOptions {
+    pub clock: ClockMode,
+    /// Real time: silence after which a commanding client is considered gone and the arm holds.
+    pub watchdog_timeout: Duration,
+    /// Lockstep: while waiting for a command, republish the current state this often, so that a client
+    /// that joined late (or lost a sample) can answer it.
+    pub republish_interval: Duration,
+    /// Instance name in the liveliness token `reach/alive/plant-sim/{instance}`.
+    pub instance: String,
+}
+
+impl Default for NodeOptions {
+    fn default() -> Self {
+        Self {
+            clock: ClockMode::Lockstep,
+            watchdog_timeout: Duration::from_millis(20),
+            republish_interval: Duration::from_millis(50),
+            instance: protocol::keys::DEFAULT_ROBOT.into(),
+        }
+    }
+}
+
+type ModeReply = tokio::sync::oneshot::Sender<Result<ModeStatus, ErrorReply>>;
+
+/// What reaches the control thread.
+enum Event {
+    Command(ZBytes, Encoding),
+    Disturbance(ZBytes, Encoding),
+    Mode(ModeRequest, ModeReply),
+    Shutdown,
+}
+
+/// Serve the robot keys for `plant` until `shutdown` resolves; returns the plant as it ended.
+pub async fn serve(
+    session: Session,
+    keys: Keys,
+    plant: Plant,
+    options: NodeOptions,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> anyhow::Result<Plant> {
+    let (tx, rx) = mpsc::channel::<Event>();
+    let info = plant.robot_info(keys.robot(), options.clock, options.watchdog_timeout.as_secs_f64());
+    let lockstep = options.clock == ClockMode::Lockstep;
+    let state_pub =
+        declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;
+
+    let forward = |tx: Sender<Event>, make: fn(ZBytes, Encoding) -> Event| {
+        move |s: protocol::zenoh::sample::Sample| {
+            let _ = tx.send(make(s.payload().clone(), s.encoding().clone()));
+        }
+    };
+    let _commands = session
+        .declare_subscriber(keys.command())
+        .callback(forward(tx.clone(), Event::Command))
+        .await
+        .map_err(|e| anyhow::anyhow!("declare command subscriber: {e}"))?;
+    let _disturbances = session
+        .declare_subscriber(keys.disturbance())
+        .callback(forward(tx.clone(), Event::Disturbance))
+        .await
+        .map_err(|e| anyhow::anyhow!("declare disturbance subscriber: {e}"))?;
+
+    let info_task = tokio::spawn(serve_info(session.clone(), keys.info(), info));
+    let mode_task = tokio::spawn(serve_mode(session.clone(), keys.mode(), tx.clone()));
+    let _alive = declare_alive(&session, &keys, "plant-sim", &options.instance).await?;
+
+    let control = std::thread::Builder::new()
+        .name("plant-control".into())
+        .spawn(move || ControlLoop::new(plant, rx, state_pub, options).run())?;
+    tracing::info!(robot = keys.robot(), "plant serving {}", keys.state());
+
+    shutdown.await;
+    let _ = tx.send(Event::Shutdown);
+    info_task.abort();
+    mode_task.abort();
+    let plant = tokio::task::spawn_blocking(move || control.join())
+        .await?
+        .map_err(|_| anyhow::anyhow!("the plant control thread panicked"))?;
+    Ok(plant)
+}
+
+async fn serve_info(session: Session, key: String, info: RobotInfo) -> anyhow::Result<()> {
+    let q = session.declare_queryable(&key).await.map_err(|e| anyhow::anyhow!("declare {key}: {e}"))?;
+    while let Ok(query) = q.recv_async().await {
+        reply_json(&query, schema::INFO, &info).await;
+    }
+    Ok(())
+}
+
+async fn serve_mode(session: Session, key: String, tx: Sender<Event>) -> anyhow::Result<()> {
+    let q = session.declare_queryable(&key).await.map_err(|e| anyhow::anyhow!("declare {key}: {e}"))?;
+    while let Ok(query) = q.recv_async().await {
+        let req: ModeRequest = match query_body(&query, "ModeRequest") {
+            Ok(r) => r,
+            Err(e) => {
+                reply_error(&query, &e).await;
+                continue;
+            }
+        };
+        let (reply_tx, reply_rx) = tokio::sync::oneshot::channel();
+        if tx.send(Event::Mode(req, reply_tx)).is_err() {
+            reply_error(&query, &ErrorReply::new("unavailable", "the plant is shutting down")).await;
+            continue;
+        }
+        match tokio::time::timeout(Duration::from_secs(5), reply_rx).await {
+            Ok(Ok(Ok(status))) => reply_json(&query, schema::MODE_STATUS, &status).await,
+            Ok(Ok(Err(e))) => reply_error(&query, &e).await,
+            _ => {
+                reply_error(&query, &ErrorReply::new("unavailable", "the plant control loop did not answer"))
+                    .await
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Logs a repeated warning at most once a second, with the count of those suppressed.
+struct RateLimited {
+    last: Option<Instant>,
+    suppressed: u64,
+}
+
+impl RateLimited {
+    fn warn(&mut self, what: &str, reason: &dyn std::fmt::Display) {
+        let now = Instant::now();
+        if self.last.is_none_or(|t| now.duration_since(t) >= Duration::from_secs(1)) {
+            if self.suppressed > 0 {
+                tracing::warn!("{what}: {reason} (and {} more since the last report)", self.suppressed);
+            } else {
+                tracing::warn!("{what}: {reason}");
+            }
+            self.last = Some(now);
+            self.suppressed = 0;
+        } else {
+            self.suppressed += 1;
+        }
+    }
+}
+
+/// The control thread: owns the plant, the reusable buffers, and the clock.
+struct ControlLoop {
+    plant: Plant,
+    rx: Receiver<Event>,
+    state_pub: Publisher<'static>,
+    options: NodeOptions,
+    state: RobotState,
+    command: RobotCommand,
+    disturbance: Disturbance,
+    writer: CdrWriter,
+    rejections: RateLimited,
+    monitor: RealtimeMonitor,
+}
+
+/// What handling one event asks of the loop.
+#[derive(PartialEq, Eq)]
+enum Next {
+    Continue,
+    /// Lockstep: the command answering the current state was accepted: integrate.
+    Step,
+    /// A mode request changed what the state shows: publish it again now.
+    Republish,
+    Stop,
+}
+
+impl ControlLoop {
+    fn new(plant: Plant, rx: Receiver<Event>, state_pub: Publisher<'static>, options: NodeOptions) -> Self {
+        let dof = plant.dof();
+        let monitor = RealtimeMonitor::new(options.watchdog_timeout);
+        Self {
+            plant,
+            rx,
+            state_pub,
+            options,
+            state: RobotState::zeroed(dof),
+            command: RobotCommand::default(),
+            disturbance: Disturbance::default(),
+            writer: CdrWriter::new(),
+            rejections: RateLimited { last: None, suppressed: 0 },
+            monitor,
+        }
+    }
+
+    fn run(mut self) -> Plant {
+        match self.options.clock {
+            ClockMode::Lockstep => self.run_lockstep(),
+            ClockMode::Realtime => self.run_realtime(),
+        }
+        self.plant
+    }
+
+    fn publish(&mut self) {
+        self.plant.state_into(&mut self.state);
+        let bytes = encode_cdr(&self.state, &mut self.writer);
+        // zenoh takes ownership of each payload: this copy is the one allocation per period.
+        if let Err(e) = self.state_pub.put(bytes.to_vec()).wait() {
+            tracing::warn!("could not publish state {}: {e}", self.state.seq);
+        }
+    }
+
+    fn reject(&mut self, reason: String) {
+        self.rejections.warn("command rejected", &reason);
+        let c = self.plant.counters_mut();
+        c.rejected += 1;
+        c.last_rejection = Some(reason);
+    }
+
+    fn decode<M: CdrMessage>(bytes: &ZBytes, enc: &Encoding, into: &mut M) -> Result<(), String> {
+        check_cdr_encoding::<M>(enc).map_err(|e| e.to_string())?;
+        decode_cdr_into(&bytes.to_bytes(), into).map_err(|e| e.to_string())
+    }
+
+    fn handle(&mut self, event: Event) -> Next {
+        match event {
+            Event::Shutdown => Next::Stop,
+            Event::Command(bytes, enc) => self.handle_command(&bytes, &enc),
+            Event::Disturbance(bytes, enc) => {
+                let mut d = std::mem::take(&mut self.disturbance);
+                let r = Self::decode(&bytes, &enc, &mut d)
+                    .and_then(|()| self.plant.apply_disturbance(&d).map_err(|e| e.to_string()));
+                self.disturbance = d;
+                if let Err(e) = r {
+                    self.rejections.warn("disturbance rejected", &e);
+                }
+                Next::Continue
+            }
+            Event::Mode(req, reply) => {
+                let result = self.handle_mode(&req);
+                // A request without mode or reset only reads the status.
+                let changed = result.is_ok() && (req.mode.is_some() || req.reset.is_some());
+                let _ = reply.send(result);
+                if changed {
+                    self.monitor.on_mode_change();
+                    Next::Republish
+                } else {
+                    Next::Continue
+                }
+            }
+        }
+    }
+
+    fn handle_command(&mut self, bytes: &ZBytes, enc: &Encoding) -> Next {
+        let mut cmd = std::mem::take(&mut self.command);
+        let next = match Self::decode(bytes, enc, &mut cmd) {
+            Err(e) => {
+                self.reject(e);
+                Next::Continue
+            }
+            Ok(()) => {
+                let k = self.plant.seq();
+                match seq_verdict(cmd.seq, k) {
+                    SeqVerdict::Ahead => {
+                        self.reject(format!("command seq {} is ahead of the robot's state seq {k}", cmd.seq));
+                        Next::Continue
+                    }
+                    // Lockstep: a resend of an answered state; nothing to do.
+                    SeqVerdict::Stale if self.options.clock == ClockMode::Lockstep => Next::Continue,
+                    verdict => {
+                        if let Err(e) = self.plant.apply_command(&cmd) {
+                            // Counted by the plant; the previous command stays in effect.
+                            self.rejections.warn("command rejected", &e);
+                        }
+                        if self.options.clock == ClockMode::Realtime {
+                            let now = Duration::from_secs_f64(self.plant.time());
+                            if self.monitor.on_command(verdict, now) {
+                                self.plant.counters_mut().late += 1;
+                            }
+                            Next::Continue
+                        } else {
+                            // Lockstep: even a rejected command answers state k, so the robot keeps
+                            // running (with the previous command) and the client stays in step.
+                            Next::Step
+                        }
+                    }
+                }
+            }
+        };
+        self.command = cmd;
+        next
+    }
+
+    fn handle_mode(&mut self, req: &ModeRequest) -> Result<ModeStatus, ErrorReply> {
+        if let Some(reset) = &req.reset {
+            self.plant
+                .reset(&reset.q, reset.qd.as_deref())
+                .map_err(|e| ErrorReply::new("bad_request", format!("reset refused: {e}")))?;
+            tracing::info!("reset to {:?}", reset.q);
+        }
+        if let Some(mode) = req.mode {
+            self.plant.set_mode(mode);
+            tracing::info!("mode {}", mode.as_str());
+        }
+        Ok(self.status())
+    }
+
+    fn status(&self) -> ModeStatus {
+        let c = self.plant.counters();
+        ModeStatus {
+            mode: self.plant.mode(),
+            hold_reason: self.plant.hold_reason(),
+            seq: self.plant.seq(),
+            time: self.plant.time(),
+            commands_rejected: c.rejected,
+            commands_late: c.late,
+            commands_missed: c.missed,
+            last_rejection: c.last_rejection.clone(),
+        }
+    }
+
+    fn run_lockstep(&mut self) {
+        self.publish();
+        loop {
+            match self.rx.recv_timeout(self.options.republish_interval) {
+                Ok(event) => match self.handle(event) {
+                    Next::Stop => return,
+                    Next::Step => {
+                        self.plant.step();
+                        self.publish();
+                    }
+                    Next::Republish => self.publish(),
+                    Next::Continue => {}
+                },
+                Err(RecvTimeoutError::Timeout) => self.publish(),
+                Err(RecvTimeoutError::Disconnected) => return,
+            }
+        }
+    }
+
+    fn run_realtime(&mut self) {
+        let period = Duration::from_secs_f64(self.plant.period());
+        let mut next = Instant::now() + period;
+        self.publish();
+        loop {
+            // Handle events until the period ends.
+            loop {
+                let now = Instant::now();
+                if now >= next {
+                    break;
+                }
+                match self.rx.recv_timeout(next - now) {
+                    Ok(event) => {
+                        if self.handle(event) == Next::Stop {
+                            return;
+                        }
+                    }
+                    Err(RecvTimeoutError::Timeout) => break,
+                    Err(RecvTimeoutError::Disconnected) => return,
+                }
+            }
+            let now = Duration::from_secs_f64(self.plant.time() + self.plant.period());
+            let outcome = self.monitor.end_period(self.plant.mode(), now);
+            if outcome.missed {
+                self.plant.counters_mut().missed += 1;
+            }
+            if outcome.watchdog && mode_is_commanded(self.plant.mode()) {
+                tracing::warn!(
+                    "watchdog: no command for {:?}; holding the arm",
+                    self.options.watchdog_timeout
+                );
+                self.plant.hold(protocol::msg::robot::HoldReason::Watchdog);
+            }
+            self.plant.step();
+            self.publish();
+            next += period;
+            // After a stall (e.g. the machine was suspended) restart the schedule instead of bursting.
+            let now = Instant::now();
+            if now > next + 10 * period {
+                tracing::warn!("control loop fell {:?} behind; resynchronising", now - next);
+                next = now + period;
+            }
+        }
+    }
+}

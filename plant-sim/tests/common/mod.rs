@@ -1,0 +1,50 @@
+//! Shared by the plant's process-level tests: start the `plant-sim` binary on a loopback endpoint of its
+//! own, and a test session connected to it (peer mode, multicast scouting off).
+
+#![allow(dead_code)]
+
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use protocol::robot_client::RobotClient;
+use protocol::session::{free_loopback_endpoint, open_loopback};
+use protocol::zenoh::Session;
+use protocol::Keys;
+
+/// A running `plant-sim run` process, killed when dropped.
+pub struct PlantProcess {
+    pub child: Child,
+    pub endpoint: String,
+}
+
+impl PlantProcess {
+    pub fn start(extra: &[&str]) -> Self {
+        let endpoint = free_loopback_endpoint();
+        let child = Command::new(env!("CARGO_BIN_EXE_plant-sim"))
+            .args(["run", "--listen", &endpoint, "--no-multicast-scouting"])
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .stdin(Stdio::null())
+            .spawn()
+            .expect("start plant-sim");
+        Self { child, endpoint }
+    }
+}
+
+impl Drop for PlantProcess {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// A test session connected to `endpoint` only.
+pub async fn session_to(endpoint: &str) -> Session {
+    open_loopback(None, &[endpoint.to_string()]).await.expect("open loopback session")
+}
+
+/// Connect a robot client (blocking; call from a blocking thread).
+pub fn client(session: &Session) -> RobotClient {
+    RobotClient::connect(session, &Keys::default(), Duration::from_secs(20))
+        .expect("robot answers its info query")
+}
