@@ -1,0 +1,146 @@
+//! The crate's one error type.
+//!
+//! Every message names the offending value and says what would have been right, so that an error that
+//! travels over zenoh to a user (or a Python client) is actionable on its own.
+
+use std::path::PathBuf;
+
+/// The kind of record a store error is about (used in `NotFound`, `AlreadyExists`, ...).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RecordKind {
+    Demonstration,
+    Cmp,
+    Run,
+    MotionDatabase,
+}
+
+impl std::fmt::Display for RecordKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            RecordKind::Demonstration => "demonstration",
+            RecordKind::Cmp => "CMP",
+            RecordKind::Run => "run",
+            RecordKind::MotionDatabase => "motion database",
+        })
+    }
+}
+
+/// Everything that can go wrong in this crate.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    // ----- motion database: input -----
+    #[error("the motion library is empty: give at least one demonstration with at least one sample")]
+    EmptyLibrary,
+
+    #[error("demonstration {demonstration:?} has no samples: every demonstration needs at least one state")]
+    EmptyDemonstration { demonstration: String },
+
+    #[error("demonstration {demonstration:?}: {what} has {found} values, expected {expected} ({rule})")]
+    DimensionMismatch { demonstration: String, what: String, expected: usize, found: usize, rule: String },
+
+    #[error(
+        "demonstration {demonstration:?}: {what}[{index}] is {value}, expected a finite number \
+         (NaN and infinities are not allowed)"
+    )]
+    NonFinite { demonstration: String, what: String, index: usize, value: f64 },
+
+    #[error("two demonstrations are named {name:?}: demonstration names in a motion library must be unique")]
+    DuplicateDemonstration { name: String },
+
+    #[error("demonstration {demonstration:?}: time scale κ = {kappa} is invalid, expected a finite κ > 0")]
+    InvalidTimeScale { demonstration: String, kappa: f64 },
+
+    #[error(
+        "demonstration {demonstration:?} has time scales {found:?} but the library has {expected:?}: \
+         every demonstration needs feed-forward torques for exactly the same set of κ, each once"
+    )]
+    TimeScaleSetMismatch { demonstration: String, expected: Vec<f64>, found: Vec<f64> },
+
+    #[error("time scale κ = {kappa} is not in this motion database; it knows κ ∈ {known:?}")]
+    UnknownTimeScale { kappa: f64, known: Vec<f64> },
+
+    #[error("build parameter {name} = {value} is invalid: expected {expected}")]
+    InvalidParameter { name: &'static str, value: String, expected: &'static str },
+
+    // ----- motion database: queries -----
+    #[error("level {level} does not exist: this motion database has levels 1..={levels} (1 = the root)")]
+    LevelOutOfRange { level: usize, levels: usize },
+
+    #[error("node {node} does not exist: this motion database has nodes 0..{nodes}")]
+    NodeOutOfRange { node: u32, nodes: usize },
+
+    #[error("demonstration {name:?} is not in this motion database")]
+    UnknownDemonstration { name: String },
+
+    #[error("demonstration index {index} does not exist: this motion database has {count} demonstrations")]
+    DemonstrationOutOfRange { index: usize, count: usize },
+
+    #[error("query state has {found} values, expected {expected} (= 2 × {dof} joints, [q1, q̇1, …, qd, q̇d])")]
+    StateDimension { expected: usize, found: usize, dof: usize },
+
+    #[error("query state[{index}] is {value}, expected a finite number")]
+    NonFiniteQuery { index: usize, value: f64 },
+
+    // ----- motion database: persistence -----
+    #[error(
+        "motion database format version {found} is not supported: this code reads version {supported} \
+         (rebuild the motion database from the library)"
+    )]
+    UnsupportedFormatVersion { found: u32, supported: u32 },
+
+    #[error("the serialized motion database is corrupt: {detail}")]
+    CorruptMotionDatabase { detail: String },
+
+    // ----- store -----
+    #[error("{kind} {name:?} not found")]
+    NotFound { kind: RecordKind, name: String },
+
+    #[error(
+        "{kind} {name:?} already exists: choose another name, or write with WriteMode::Overwrite to replace it"
+    )]
+    AlreadyExists { kind: RecordKind, name: String },
+
+    #[error("{kind} {name:?} is still used by {used_by}: delete those first")]
+    InUse { kind: RecordKind, name: String, used_by: String },
+
+    #[error("{kind} name {name:?} is invalid: {reason}")]
+    InvalidName { kind: RecordKind, name: String, reason: String },
+
+    #[error("{field} = {value} is invalid: expected {expected}")]
+    InvalidValue { field: &'static str, value: String, expected: String },
+
+    #[error(
+        "{path}: not a usable reach store ({detail}); the file was left untouched — move it away or \
+         restore a backup"
+    )]
+    CorruptStore { path: PathBuf, detail: String },
+
+    #[error(
+        "{path}: schema version {found} is newer than this program supports ({supported}); the file was \
+         left untouched — use a newer reach"
+    )]
+    NewerSchema { path: PathBuf, found: i64, supported: i64 },
+
+    #[error(
+        "{path}: the store stayed locked by another writer for longer than the busy timeout of {timeout_ms} ms; \
+         retry, or raise StoreOptions::busy_timeout"
+    )]
+    Busy { path: PathBuf, timeout_ms: u128 },
+
+    #[error("{path}: {source}")]
+    Sqlite {
+        path: PathBuf,
+        #[source]
+        source: rusqlite::Error,
+    },
+
+    #[error("{path}: {source}")]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// `Result` with this crate's [`Error`].
+pub type Result<T, E = Error> = std::result::Result<T, E>;
