@@ -76,12 +76,7 @@ fn decode_first_reply<Resp: DeserializeOwned>(
     match reply.result() {
         Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
             .map_err(|e| QueryError::Decode { key, reason: e.to_string() }),
-        Err(err) => {
-            let bytes = err.payload().to_bytes();
-            let reply = serde_json::from_slice::<ErrorReply>(&bytes)
-                .unwrap_or_else(|_| ErrorReply::new("unknown", String::from_utf8_lossy(&bytes).into_owned()));
-            Err(QueryError::Remote { key, reply })
-        }
+        Err(err) => Err(remote_error(key, &err.payload().to_bytes())),
     }
 }
 
@@ -113,4 +108,24 @@ pub fn query_body<T: DeserializeOwned + Default>(
             decode_json(&p.to_bytes(), type_name).map_err(|e| ErrorReply::new("bad_request", e.to_string()))
         }
     }
+}
+
+/// Send a query to `selector` and return the first reply's raw payload (binary replies).
+pub async fn get_bytes(session: &Session, selector: &str, timeout: Duration) -> Result<Vec<u8>, QueryError> {
+    let replies =
+        session.get(selector).timeout(timeout).await.map_err(|e| QueryError::Zenoh(e.to_string()))?;
+    let key = selector.to_string();
+    let Ok(reply) = replies.recv_async().await else { return Err(QueryError::NoReply { key, timeout }) };
+    match reply.result() {
+        Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
+        Err(err) => Err(remote_error(key, &err.payload().to_bytes())),
+    }
+}
+
+/// An error reply's payload as a [`QueryError::Remote`] (a payload that is not an [`ErrorReply`] is kept as
+/// text, kind `unknown`).
+fn remote_error(key: String, bytes: &[u8]) -> QueryError {
+    let reply = serde_json::from_slice::<ErrorReply>(bytes)
+        .unwrap_or_else(|_| ErrorReply::new("unknown", String::from_utf8_lossy(bytes).into_owned()));
+    QueryError::Remote { key, reply }
 }

@@ -1,0 +1,49 @@
+//! `database`: the durable library of reach and its hierarchical motion database, served over zenoh on
+//! `reach/db/**` (see docs/protocol.md).
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use clap::Parser;
+use database::node::{self, NodeOptions};
+use protocol::CommonArgs;
+
+#[derive(Parser)]
+#[command(
+    name = "database",
+    version,
+    about = "The durable library and motion database of reach, on reach/db/**"
+)]
+struct Cli {
+    #[command(flatten)]
+    zenoh: CommonArgs,
+    /// Data directory: holds reach.sqlite3 (created if absent) and recordings/.
+    #[arg(long, env = "REACH_DATA", default_value = "reach-data", value_name = "DIR")]
+    data_dir: PathBuf,
+    /// Do not rebuild the motion database when CMPs are added, changed or deleted.
+    #[arg(long)]
+    no_auto_rebuild: bool,
+    /// After a CMP change, wait this long for further changes before rebuilding [ms].
+    #[arg(long, default_value_t = 500, value_name = "MS")]
+    rebuild_debounce_ms: u64,
+}
+
+#[tokio::main]
+async fn main() -> anyhow::Result<()> {
+    protocol::cli::init_tracing();
+    let cli = Cli::parse();
+    let keys = cli.zenoh.keys()?;
+    std::fs::create_dir_all(&cli.data_dir)
+        .map_err(|e| anyhow::anyhow!("cannot create the data directory {}: {e}", cli.data_dir.display()))?;
+    let session = protocol::session::open(&cli.zenoh).await?;
+    let options = NodeOptions {
+        data_dir: cli.data_dir,
+        auto_rebuild: !cli.no_auto_rebuild,
+        rebuild_debounce: Duration::from_millis(cli.rebuild_debounce_ms),
+    };
+    let ctrl_c = async {
+        let _ = tokio::signal::ctrl_c().await;
+        tracing::info!("Ctrl-C: stopping");
+    };
+    node::serve(session, keys, options, ctrl_c).await
+}
