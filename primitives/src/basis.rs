@@ -1,0 +1,394 @@
+//! Gaussian basis functions in phase, `ψ_i(x) = exp(−h_i (x − c_i)²)` (eq. 6 of the paper).
+//!
+//! **Centres** are spaced in phase so that they follow time uniformly: `c_i = exp(−α_x · i / (N − 1))`,
+//! `i = 0 … N−1`, i.e. centre `i` is passed at `t = i/(N−1) · κ τ_dmp` (the first at the start, the last
+//! at the demonstrated duration). **Widths** come from the spacing of neighbouring centres:
+//! `h_i = 1 / (overlap · (c_i − c_{i+1}))²` and `h_{N−1} = h_{N−2}`. With `overlap = 1` neighbouring
+//! Gaussians cross at `exp(−1/4) ≈ 0.78` of their peak. For `N = 1` the single basis function has the width
+//! of the whole phase range (its normalised activation is 1 everywhere anyway).
+//!
+//! **Evaluation** works with exponents `e_i = h_i (x − c_i)²`: the normalised activations of eq. 5 are
+//! `ψ_i / Σψ = exp(m − e_i) / Σ_j exp(m − e_j)` with `m = min_j e_j`. Subtracting `m` makes the ratio immune
+//! to underflow (far from every centre all `ψ_i` underflow to 0 and the printed ratio would be 0/0).
+//!
+//! Only a window of functions around the most active one is evaluated, wide enough that every skipped term
+//! has `e_i − m > `[`ACTIVATION_CUTOFF`]` = 20`: each contributes less than `e^{−20} ≈ 2e−9` of the largest
+//! (and the Gaussians fall off so fast that only the one or two next to the window come near that). The
+//! forcing term therefore changes by less than `≈ 4e−9 · max|w|` (≈ 3e−6 for the weights of a 1 rad reach,
+//! ≈ 6e−9 rad of position after division by `α_z β_z`), far below what a fit resolves; the fit uses the
+//! same truncated basis, so model and data stay consistent. About 9 of 50 exponentials are evaluated. The
+//! window starts from the previous one (a hint) or from a bisection when the exponents are unimodal in `i`
+//! (always for [`Basis::new`], see `is_unimodal`), else from a full scan.
+
+use crate::error::{positive, PrimitivesError, Result};
+
+/// Normalised activations whose exponent exceeds the smallest by more than this are treated as zero
+/// (relative size `< e^{−20} ≈ 2e−9`).
+pub const ACTIVATION_CUTOFF: f64 = 20.0;
+
+/// The contiguous range of basis functions evaluated at one phase value (every function outside it has
+/// `e_i − m > ACTIVATION_CUTOFF`).
+///
+/// After [`Basis::activate`], `scratch[lo..=hi]` holds `exp(m − e_i)`; `sum` is their sum, so the normalised
+/// activation of eq. 5 is `scratch[i] / sum`, and the raw activation `ψ_i(x)` is `scratch[i] · exp(−m)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Band {
+    /// First active basis function.
+    pub lo: usize,
+    /// Last active basis function (inclusive).
+    pub hi: usize,
+    /// The most active basis function (smallest exponent); a good hint for the next, nearby phase.
+    pub peak: usize,
+    /// `m = min_i h_i (x − c_i)²`.
+    pub min_exponent: f64,
+    /// `Σ_{i=lo..=hi} exp(m − e_i)` (≥ 1).
+    pub sum: f64,
+}
+
+/// Centres `c_i` and widths `h_i` of the Gaussian basis functions of eq. 6.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Basis {
+    centres: Vec<f64>,
+    widths: Vec<f64>,
+    /// Whether `e_i(x)` is unimodal in `i` for every `x ∈ [0, 1]` (true for [`Basis::new`]), which allows
+    /// locating the active band by bisection instead of scanning all `N` exponents.
+    unimodal: bool,
+    /// Half-width of the window of functions evaluated around the most active one: the largest half-width
+    /// of the cutoff band seen at the centres and between them (the window is widened where needed).
+    window: usize,
+}
+
+impl Basis {
+    /// `n_basis` Gaussians spaced in phase for decay constant `alpha_x`, widths from the spacing times
+    /// `overlap` (see the module doc).
+    pub fn new(n_basis: usize, alpha_x: f64, overlap: f64) -> Result<Self> {
+        if n_basis == 0 {
+            return Err(PrimitivesError::ZeroBasis);
+        }
+        positive("alpha_x", alpha_x)?;
+        positive("basis_overlap", overlap)?;
+        if n_basis == 1 {
+            let spread = overlap * (1.0 - (-alpha_x).exp());
+            return Ok(Self::with_flags(vec![1.0], vec![1.0 / (spread * spread)]));
+        }
+        let last = (n_basis - 1) as f64;
+        let centres: Vec<f64> = (0..n_basis).map(|i| (-alpha_x * i as f64 / last).exp()).collect();
+        let mut widths: Vec<f64> = centres
+            .windows(2)
+            .map(|c| {
+                let d = overlap * (c[0] - c[1]);
+                1.0 / (d * d)
+            })
+            .collect();
+        widths.push(widths[n_basis - 2]);
+        Ok(Self::with_flags(centres, widths))
+    }
+
+    fn with_flags(centres: Vec<f64>, widths: Vec<f64>) -> Self {
+        let unimodal = is_unimodal(&centres, &widths);
+        let mut basis = Self { centres, widths, unimodal, window: 0 };
+        if unimodal {
+            let n = basis.len();
+            let mut scratch = vec![0.0; n];
+            let step = n.div_ceil(16).max(1);
+            let mut window = 0;
+            for i in (0..n).step_by(step) {
+                let next = basis.centres[(i + 1).min(n - 1)];
+                for x in [basis.centres[i], 0.5 * (basis.centres[i] + next)] {
+                    let (lo, peak, hi, _) = basis.band_by_scan(x, &mut scratch);
+                    window = window.max(peak - lo).max(hi - peak);
+                }
+            }
+            basis.window = window;
+        }
+        basis
+    }
+
+    /// A basis from explicit centres and widths (as stored in a serialized DMP).
+    pub fn from_parts(centres: Vec<f64>, widths: Vec<f64>) -> Result<Self> {
+        if centres.is_empty() {
+            return Err(PrimitivesError::ZeroBasis);
+        }
+        if centres.len() != widths.len() {
+            return Err(PrimitivesError::InvalidData {
+                what: "basis",
+                reason: format!(
+                    "{} centres but {} widths; need one width per centre",
+                    centres.len(),
+                    widths.len()
+                ),
+            });
+        }
+        for (i, (&c, &h)) in centres.iter().zip(&widths).enumerate() {
+            if !(c.is_finite() && h.is_finite() && h > 0.0) {
+                return Err(PrimitivesError::InvalidData {
+                    what: "basis",
+                    reason: format!(
+                        "basis function {i}: centre {c}, width {h}; need a finite centre and width > 0"
+                    ),
+                });
+            }
+        }
+        Ok(Self::with_flags(centres, widths))
+    }
+
+    /// Number of basis functions `N`.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.centres.len()
+    }
+
+    /// Always false (a basis has at least one function).
+    pub fn is_empty(&self) -> bool {
+        self.centres.is_empty()
+    }
+
+    /// Centres `c_i` (phase units).
+    pub fn centres(&self) -> &[f64] {
+        &self.centres
+    }
+
+    /// Widths `h_i` (1 / phase²).
+    pub fn widths(&self) -> &[f64] {
+        &self.widths
+    }
+
+    /// Raw activation `ψ_i(x)` of eq. 6.
+    pub fn psi(&self, i: usize, phase: f64) -> f64 {
+        let d = phase - self.centres[i];
+        (-self.widths[i] * d * d).exp()
+    }
+
+    /// Evaluates the active band at `phase` into `scratch` (length ≥ `len()`); allocation-free.
+    ///
+    /// On return `scratch[lo..=hi]` holds `exp(m − e_i)` (see [`Band`]); entries outside the band are
+    /// unspecified.
+    #[inline]
+    pub fn activate(&self, phase: f64, scratch: &mut [f64]) -> Band {
+        self.activate_near(phase, None, scratch)
+    }
+
+    /// [`Basis::activate`] starting the search at `hint` (e.g. the previous [`Band::peak`] when the phase
+    /// moves little between calls, as in a control loop); the result does not depend on the hint.
+    #[inline]
+    pub fn activate_near(&self, phase: f64, hint: Option<usize>, scratch: &mut [f64]) -> Band {
+        let n = self.centres.len();
+        let scratch = &mut scratch[..n];
+        let (lo, peak, hi, m) = if self.unimodal && (0.0..=1.0).contains(&phase) {
+            self.band_by_descent(phase, hint, scratch)
+        } else {
+            let (lo, peak, hi, m) = self.band_by_scan(phase, scratch);
+            for s in &mut scratch[lo..=hi] {
+                *s = crate::exp::exp_nonpositive(m - *s);
+            }
+            (lo, peak, hi, m)
+        };
+        // Two partial sums: half the dependency chain of a plain running sum.
+        let band = &scratch[lo..=hi];
+        let (mut even, mut odd) = (0.0, 0.0);
+        let pairs = band.chunks_exact(2);
+        let rest = pairs.remainder();
+        for p in pairs {
+            even += p[0];
+            odd += p[1];
+        }
+        let sum = even + odd + rest.iter().sum::<f64>();
+        Band { lo, hi, peak, min_exponent: m, sum }
+    }
+
+    #[inline(always)]
+    fn exponent(&self, i: usize, phase: f64) -> f64 {
+        let d = phase - self.centres[i];
+        self.widths[i] * d * d
+    }
+
+    /// Band for unimodal exponents: start at `hint` (or bisect for the centres around `phase`), descend
+    /// to the minimum, then widen while `e_i ≤ m + cutoff`. Writes the band's activations `exp(m − e_i)`
+    /// into `scratch`.
+    #[inline]
+    fn band_by_descent(
+        &self,
+        phase: f64,
+        hint: Option<usize>,
+        scratch: &mut [f64],
+    ) -> (usize, usize, usize, f64) {
+        let n = self.centres.len();
+        // Below the last centre the last function is the most active (distances to all centres shrink
+        // towards the end, see `is_unimodal`); starting there also avoids walking over the exponents'
+        // rounding-level ties as x → 0.
+        let mut i = if phase <= self.centres[n - 1] {
+            n - 1
+        } else {
+            match hint {
+                Some(h) => h.min(n - 1),
+                // Centres decrease: `p` centres lie at or above the phase.
+                None => self.centres.partition_point(|&c| c >= phase).min(n - 1),
+            }
+        };
+        let mut m = self.exponent(i, phase);
+        while i > 0 {
+            let e = self.exponent(i - 1, phase);
+            if e >= m {
+                break;
+            }
+            i -= 1;
+            m = e;
+        }
+        while i + 1 < n {
+            let e = self.exponent(i + 1, phase);
+            if e >= m {
+                break;
+            }
+            i += 1;
+            m = e;
+        }
+        // A window of ±`window` functions around the peak, widened until its edges are beyond the cutoff
+        // (by unimodality everything outside is then beyond it too); its exponents are computed in one
+        // branch-free, vectorisable loop.
+        let limit = m + ACTIVATION_CUTOFF;
+        let mut lo = i.saturating_sub(self.window);
+        let mut hi = (i + self.window).min(n - 1);
+        while lo > 0 && self.exponent(lo, phase) <= limit {
+            lo -= 1;
+        }
+        while hi + 1 < n && self.exponent(hi, phase) <= limit {
+            hi += 1;
+        }
+        // Exponents and activations of the window in one branch-free, vectorisable loop.
+        let (c, h) = (&self.centres[lo..=hi], &self.widths[lo..=hi]);
+        for ((s, &c), &h) in scratch[lo..=hi].iter_mut().zip(c).zip(h) {
+            let d = phase - c;
+            *s = crate::exp::exp_nonpositive(m - h * d * d);
+        }
+        (lo, i, hi, m)
+    }
+
+    /// Band for arbitrary bases: all exponents (written into `scratch`), their minimum, first and last within
+    /// the cutoff.
+    fn band_by_scan(&self, phase: f64, scratch: &mut [f64]) -> (usize, usize, usize, f64) {
+        let mut m = f64::INFINITY;
+        let mut peak = 0;
+        for (i, s) in scratch.iter_mut().enumerate() {
+            *s = self.exponent(i, phase);
+            if *s < m {
+                m = *s;
+                peak = i;
+            }
+        }
+        if !m.is_finite() {
+            // Non-finite phase: every exponent is NaN or infinite; report one inactive-looking band.
+            scratch.iter_mut().for_each(|s| *s = 0.0);
+            return (0, 0, scratch.len() - 1, 0.0);
+        }
+        let limit = m + ACTIVATION_CUTOFF;
+        let lo = scratch.iter().position(|&e| e <= limit).unwrap_or(0);
+        let hi = scratch.iter().rposition(|&e| e <= limit).unwrap_or(scratch.len() - 1);
+        (lo, peak, hi, m)
+    }
+
+    /// Normalised activations `ψ_i(x) / Σ_j ψ_j(x)` of eq. 5 for all `i` (allocates; for inspection).
+    pub fn normalized(&self, phase: f64) -> Vec<f64> {
+        let mut scratch = vec![0.0; self.len()];
+        let band = self.activate(phase, &mut scratch);
+        let mut out = vec![0.0; self.len()];
+        for i in band.lo..=band.hi {
+            out[i] = scratch[i] / band.sum;
+        }
+        out
+    }
+}
+
+/// Whether `e_i(x) = h_i (x − c_i)²` is unimodal in `i` for every `x ∈ [0, 1]`.
+///
+/// With `σ_i = 1/√h_i`, `√e_i = |x − c_i| / σ_i`. For strictly decreasing centres in `[0, 1]`, the distances
+/// to the centres above `x` shrink with `i` and those below grow; both are linear in `x`, so it suffices to
+/// check the ends of the phase range: `c_i √h_i ≥ c_{i+1} √h_{i+1}` (at `x = 0`) and
+/// `(1 − c_{i+1}) √h_{i+1} ≥ (1 − c_i) √h_i` (at `x = 1`). [`Basis::new`] satisfies both (the first with
+/// equality up to rounding, which only perturbs the minimum by rounding).
+fn is_unimodal(centres: &[f64], widths: &[f64]) -> bool {
+    const SLACK: f64 = 1e-9;
+    let in_range = centres.iter().all(|c| (0.0..=1.0).contains(c));
+    in_range
+        && centres.windows(2).zip(widths.windows(2)).all(|(c, h)| {
+            let (s0, s1) = (h[0].sqrt(), h[1].sqrt());
+            c[0] > c[1]
+                && c[0] * s0 >= c[1] * s1 * (1.0 - SLACK)
+                && (1.0 - c[1]) * s1 >= (1.0 - c[0]) * s0 * (1.0 - SLACK)
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn centres_follow_time_and_widths_follow_spacing() {
+        let b = Basis::new(5, 2.0, 1.0).unwrap();
+        assert_eq!(b.centres()[0], 1.0);
+        assert!((b.centres()[4] - (-2.0f64).exp()).abs() < 1e-15);
+        for i in 0..4 {
+            let d = b.centres()[i] - b.centres()[i + 1];
+            assert!((b.widths()[i] * d * d - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(b.widths()[4], b.widths()[3]);
+    }
+
+    #[test]
+    fn normalized_activations_sum_to_one_even_far_from_centres() {
+        let b = Basis::new(200, 2.0, 1.0).unwrap();
+        // At x = 0 every raw ψ_i underflows (e_i ≥ h_N c_N² ≈ 1e4), the printed ratio would be 0/0.
+        assert_eq!(b.psi(199, 0.0), 0.0);
+        for &x in &[0.0, 1e-6, 0.135, 0.5, 1.0, 1.5] {
+            let a = b.normalized(x);
+            let s: f64 = a.iter().sum();
+            assert!((s - 1.0).abs() < 1e-14, "x = {x}: sum {s}");
+            assert!(a.iter().all(|v| v.is_finite() && *v >= 0.0));
+        }
+    }
+
+    #[test]
+    fn truncation_matches_full_evaluation() {
+        let b = Basis::new(50, 2.0, 1.0).unwrap();
+        for k in 0..=100 {
+            let x = (-2.0 * k as f64 / 100.0).exp();
+            let full: Vec<f64> = (0..50).map(|i| b.psi(i, x)).collect();
+            let s: f64 = full.iter().sum();
+            let trunc = b.normalized(x);
+            for i in 0..50 {
+                // Skipped terms are < e^{-20} ≈ 2e-9 of the largest (module doc).
+                assert!((full[i] / s - trunc[i]).abs() < 5e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn bisection_band_equals_scan_band() {
+        for n in [1, 2, 3, 10, 50, 200] {
+            let b = Basis::new(n, 2.0, 1.0).unwrap();
+            assert!(b.unimodal, "n = {n}");
+            let (mut s1, mut s2) = (vec![0.0; n], vec![0.0; n]);
+            for k in 0..=1000 {
+                let x = k as f64 / 1000.0;
+                let slow = b.band_by_scan(x, &mut s2);
+                for hint in [None, Some(0), Some(n / 2), Some(n - 1)] {
+                    let fast = b.band_by_descent(x, hint, &mut s1);
+                    // The window contains the cutoff band; the minimum may differ by rounding where
+                    // exponents tie (x = 0).
+                    assert!(fast.0 <= slow.0 && fast.2 >= slow.2, "n = {n}, x = {x}, hint {hint:?}");
+                    assert!((fast.3 - slow.3).abs() <= 1e-9 * slow.3.max(1.0));
+                }
+            }
+        }
+        // A basis whose widths break unimodality falls back to the scan.
+        let odd = Basis::from_parts(vec![1.0, 0.5, 0.4], vec![1.0, 1e6, 1.0]).unwrap();
+        assert!(!odd.unimodal);
+    }
+
+    #[test]
+    fn rejects_bad_parts() {
+        assert_eq!(Basis::new(0, 2.0, 1.0), Err(PrimitivesError::ZeroBasis));
+        assert!(Basis::from_parts(vec![1.0], vec![-1.0]).is_err());
+        assert!(Basis::from_parts(vec![1.0, 0.5], vec![1.0]).is_err());
+        assert!(Basis::new(1, 2.0, 1.0).unwrap().widths()[0] > 0.0);
+    }
+}

@@ -1,0 +1,932 @@
+//! The discrete multi-DoF dynamic movement primitive (eqs. 3-8 of the paper, with κ of eqs. 10-12).
+//!
+//! Per degree of freedom, with `T = κ τ_dmp` (κ = [`time_scale`](DmpRunner::time_scale), 1 for eqs. 3-7):
+//!
+//! ```text
+//! T v̇ = α_z (β_z (g − y) − v) + f(x)          (eq. 3 / 10)
+//! T ẏ = v                                     (eq. 4 / 11)
+//! T ẋ = −α_x x,  x(0) = 1                     (eq. 7 / 12, shared by all DoF)
+//! f(x) = x · Σ w_i ψ_i(x) / Σ ψ_i(x)          (eq. 5 with a phase factor, see below)
+//! ψ_i(x) = exp(−h_i (x − c_i)²)               (eq. 6)
+//! ```
+//!
+//! ## The forcing term: why `x · (Σ w ψ / Σ ψ)` and absolute weights
+//!
+//! Eq. 5 as printed has no phase factor. Then `f` stays at roughly `w_{N−1}` when the phase has decayed, and
+//! `y` converges to `g + w_{N−1}/(α_z β_z)` instead of `g`. Multiplying by `x` fixes this: the normalised
+//! activations sum to 1, so `|f(x)| ≤ x · max_i |w_i|`, which decays as `e^{−α_x t/T}`; the remaining
+//! linear system is a stable second-order system (critically damped for `β_z = α_z/4`) driven by an
+//! exponentially vanishing input, hence `y → g`, `ẏ → 0` from any state.
+//!
+//! The other common form, `f(x) · (g − y0)`, makes the weights relative to the amplitude. It is not used:
+//! when `g ≈ y0` (a movement that returns to its start, or a joint that hardly moves) the learned weights
+//! are divided by a tiny `g − y0` and blow up, and moving the goal slightly then scales or flips the whole
+//! shape. Here the weights are in absolute units (those of `α_z β_z · y`), so `g = y0` needs no special
+//! case and moving the goal by `δ` moves the trajectory by at most `|δ|` (the linear part is critically
+//! damped and does not overshoot), never more.
+//!
+//! ## Learning targets (eq. 8)
+//!
+//! From the two equations above, the target for sample `k` is
+//! `f_target = T² ÿ + α_z T ẏ − α_z β_z (g − y)`. The printed eq. 8 (and eq. 13) carries one factor `τ`
+//! fewer on `ÿ` and `ẏ` and writes `α_y, β_y` for `α_z, β_z`; the form used here is the one consistent with
+//! eqs. 3-4 (and eqs. 10-11), which a rollout then reproduces. Torque trajectories (eq. 13) are learned in
+//! exactly the same way, with wall-clock time divided by κ ([`crate::Cmp::fit_torque`]).
+//!
+//! Times are taken relative to the first sample; `τ_dmp` is the demonstrated duration (last − first time
+//! stamp), `y0` the first sample, `g` the last one, and the start velocity the differentiated one at `t = 0`
+//! (or zero, see [`InitialVelocity`]).
+
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::basis::Basis;
+use crate::derivative::Stencils;
+use crate::error::{positive, time_scale as check_time_scale, PrimitivesError, Result};
+use crate::integrate::{Integrator, System};
+use crate::phase::Phase;
+use crate::regression::{fit_weights, Design, Regression};
+use crate::runner::DmpRunner;
+use crate::samples::{to_columns, validate_times, Samples};
+
+/// Serialization format version of [`Dmp`] and [`crate::Cmp`] written by this build.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// Fewest samples a fit accepts (three-point derivatives need three).
+pub const MIN_SAMPLES: usize = 3;
+
+/// Largest RK4 step of the fit report's rollout and of the paired steps of [`Dmp::rollout`], as `ω h` with
+/// `ω = √(α_z β_z) / (κ τ_dmp)` the natural frequency of the transformation system (h = 4.2 ms for a 2 s
+/// movement with the defaults). At `ω h = 0.05` RK4's global error is ~1e−9 of the amplitude (measured:
+/// 2.4e−9 rad at 4 ms on the 2 s test reach), far below any fit error.
+pub const RK4_OMEGA_STEP: f64 = 0.05;
+
+/// How the DMP's initial velocity is chosen when fitting.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialVelocity {
+    /// The differentiated velocity at the first sample (reproduces movements that start in motion).
+    #[default]
+    FromData,
+    /// Start at rest (robust when the first samples are noisy, e.g. measured torques).
+    Zero,
+}
+
+/// Constants of a DMP and of its fit.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct DmpConfig {
+    /// Number of basis functions `N` (≥ 1). Default 50.
+    pub n_basis: usize,
+    /// `α_z` of eq. 3. Default 48.
+    pub alpha_z: f64,
+    /// `β_z` of eq. 3. Default 12 (= α_z/4: critically damped).
+    pub beta_z: f64,
+    /// `α_x` of eq. 7. Default 2.
+    pub alpha_x: f64,
+    /// Width factor: `h_i = 1/(overlap · (c_i − c_{i+1}))²` ([`crate::basis`]). Default 1.
+    pub basis_overlap: f64,
+    /// Initial velocity of the fitted DMP. Default [`InitialVelocity::FromData`].
+    pub initial_velocity: InitialVelocity,
+}
+
+impl Default for DmpConfig {
+    fn default() -> Self {
+        Self {
+            n_basis: 50,
+            alpha_z: 48.0,
+            beta_z: 12.0,
+            alpha_x: 2.0,
+            basis_overlap: 1.0,
+            initial_velocity: InitialVelocity::FromData,
+        }
+    }
+}
+
+impl DmpConfig {
+    /// Checks every constant (`n_basis ≥ 1`, the others finite and > 0).
+    pub fn validate(&self) -> Result<()> {
+        if self.n_basis == 0 {
+            return Err(PrimitivesError::ZeroBasis);
+        }
+        positive("alpha_z", self.alpha_z)?;
+        positive("beta_z", self.beta_z)?;
+        positive("alpha_x", self.alpha_x)?;
+        positive("basis_overlap", self.basis_overlap)?;
+        Ok(())
+    }
+}
+
+/// How well a fitted DMP reproduces its data: an RK4 rollout at the data's time stamps vs the samples.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FitReport {
+    /// The estimator used.
+    pub method: Regression,
+    /// Number of samples fitted.
+    pub n_samples: usize,
+    /// Number of basis functions.
+    pub n_basis: usize,
+    /// Root-mean-square reproduction error per DoF (units of the data).
+    pub rmse: Vec<f64>,
+    /// Largest absolute reproduction error per DoF.
+    pub max_error: Vec<f64>,
+}
+
+impl FitReport {
+    /// Worst RMSE over all DoF.
+    pub fn worst_rmse(&self) -> f64 {
+        self.rmse.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Worst absolute error over all DoF and samples.
+    pub fn worst_max_error(&self) -> f64 {
+        self.max_error.iter().copied().fold(0.0, f64::max)
+    }
+}
+
+/// A sampled trajectory of a DMP. Matrices have one row per sample and one column per DoF (the same layout
+/// [`Dmp::fit`] accepts, so a rollout can be fitted again).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rollout {
+    /// Sample times (s, from the start of the movement, wall clock at the rollout's κ).
+    pub times: Vec<f64>,
+    /// Phase `x` at each sample.
+    pub phases: Vec<f64>,
+    /// `y` (units of the data).
+    pub positions: DMatrix<f64>,
+    /// `ẏ` (units per second).
+    pub velocities: DMatrix<f64>,
+    /// `ÿ` (units per second²).
+    pub accelerations: DMatrix<f64>,
+}
+
+impl Rollout {
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.times.len()
+    }
+
+    /// True when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.times.is_empty()
+    }
+
+    /// Position of sample `k` as a vector.
+    pub fn position(&self, k: usize) -> Vec<f64> {
+        self.positions.row(k).iter().copied().collect()
+    }
+}
+
+/// A fitted discrete DMP for any number of degrees of freedom.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "DmpData", into = "DmpData")]
+pub struct Dmp {
+    alpha_z: f64,
+    beta_z: f64,
+    phase: Phase,
+    basis: Basis,
+    duration: f64,
+    dof: usize,
+    start: Vec<f64>,
+    start_velocity: Vec<f64>,
+    goal: Vec<f64>,
+    /// `weights[i * dof + j]`: basis `i`, DoF `j`.
+    weights: Vec<f64>,
+    /// The same weights, each row padded with zeros to `stride` (a multiple of [`LANES`]) so that the hot
+    /// loop accumulates fixed-size, vectorisable chunks in registers.
+    padded: Vec<f64>,
+    stride: usize,
+}
+
+/// Width of the fixed-size accumulator of the forcing term (DoF are processed in chunks of this many).
+const LANES: usize = 8;
+
+impl Dmp {
+    /// Learns a DMP from positions sampled at `times` (strictly increasing, uniform or not).
+    ///
+    /// Velocities and accelerations come from three-point finite differences ([`crate::derivative`]);
+    /// targets follow eq. 8 (see the module doc); weights are learned by `method`. Returns the DMP and a
+    /// [`FitReport`] of its reproduction error.
+    pub fn fit<S: Samples + ?Sized>(
+        times: &[f64],
+        samples: &S,
+        config: &DmpConfig,
+        method: Regression,
+    ) -> Result<(Dmp, FitReport)> {
+        Self::fit_scaled(times, samples, config, method, 1.0, None, "position")
+    }
+
+    /// Like [`Dmp::fit`] with known velocities and accelerations (no finite differences).
+    pub fn fit_with_derivatives<S: Samples + ?Sized>(
+        times: &[f64],
+        positions: &S,
+        velocities: &S,
+        accelerations: &S,
+        config: &DmpConfig,
+        method: Regression,
+    ) -> Result<(Dmp, FitReport)> {
+        config.validate()?;
+        validate_times(times, MIN_SAMPLES)?;
+        let (dof, y) = to_columns(times, positions, "position", None)?;
+        let (_, yd) = to_columns(times, velocities, "velocity", Some(dof))?;
+        let (_, ydd) = to_columns(times, accelerations, "acceleration", Some(dof))?;
+        let t0 = times[0];
+        let rel: Vec<f64> = times.iter().map(|t| t - t0).collect();
+        let duration = rel[rel.len() - 1];
+        fit_columns(&rel, duration, dof, &y, &yd, &ydd, config, method)
+    }
+
+    /// Fit on time stamps divided by `time_divisor` (κ for torque data recorded at κ), optionally with a
+    /// prescribed `τ_dmp` (so that a torque DMP shares the kinematic phase exactly).
+    pub(crate) fn fit_scaled<S: Samples + ?Sized>(
+        times: &[f64],
+        samples: &S,
+        config: &DmpConfig,
+        method: Regression,
+        time_divisor: f64,
+        duration: Option<f64>,
+        what: &'static str,
+    ) -> Result<(Dmp, FitReport)> {
+        config.validate()?;
+        validate_times(times, MIN_SAMPLES)?;
+        let (dof, y) = to_columns(times, samples, what, None)?;
+        let n = times.len();
+        let t0 = times[0];
+        let rel: Vec<f64> = times.iter().map(|t| (t - t0) / time_divisor).collect();
+        // Scaling may merge stamps that were distinct only in the last bits.
+        validate_times(&rel, MIN_SAMPLES)?;
+        let duration = duration.unwrap_or(rel[n - 1]);
+        let mut yd = vec![0.0; dof * n];
+        let mut ydd = vec![0.0; dof * n];
+        let stencils = Stencils::new(&rel);
+        for j in 0..dof {
+            let r = j * n..(j + 1) * n;
+            stencils.apply(&y[r.clone()], &mut yd[r.clone()], &mut ydd[r]);
+        }
+        fit_columns(&rel, duration, dof, &y, &yd, &ydd, config, method)
+    }
+
+    /// Demonstrated duration `τ_dmp` (s at κ = 1).
+    pub fn duration(&self) -> f64 {
+        self.duration
+    }
+
+    /// Number of degrees of freedom.
+    pub fn dof(&self) -> usize {
+        self.dof
+    }
+
+    /// Start position `y0`.
+    pub fn start(&self) -> &[f64] {
+        &self.start
+    }
+
+    /// Start velocity `ẏ(0)` at κ = 1 (units/s); at κ the run starts with `ẏ(0)/κ`.
+    pub fn start_velocity(&self) -> &[f64] {
+        &self.start_velocity
+    }
+
+    /// Goal `g`.
+    pub fn goal(&self) -> &[f64] {
+        &self.goal
+    }
+
+    /// Moves the goal (the weights are absolute, so this shifts the end of the movement by the same amount
+    /// without rescaling its shape).
+    pub fn set_goal(&mut self, goal: &[f64]) -> Result<()> {
+        check_vector("goal", goal, self.dof)?;
+        self.goal.copy_from_slice(goal);
+        Ok(())
+    }
+
+    /// `α_z` of eq. 3.
+    pub fn alpha_z(&self) -> f64 {
+        self.alpha_z
+    }
+
+    /// `β_z` of eq. 3.
+    pub fn beta_z(&self) -> f64 {
+        self.beta_z
+    }
+
+    /// The phase system (eq. 7).
+    pub fn phase_system(&self) -> Phase {
+        self.phase
+    }
+
+    /// The basis functions (eq. 6).
+    pub fn basis(&self) -> &Basis {
+        &self.basis
+    }
+
+    /// Number of basis functions.
+    pub fn n_basis(&self) -> usize {
+        self.basis.len()
+    }
+
+    /// Weights `w_i` of eq. 5 as an `n_basis × dof` matrix.
+    pub fn weights(&self) -> DMatrix<f64> {
+        DMatrix::from_row_slice(self.basis.len(), self.dof, &self.weights)
+    }
+
+    /// Sets `τ_dmp` to `duration` keeping the dynamical system: a DMP with duration `D` run at κ is the
+    /// DMP with duration `duration` run at `κ D / duration` (eqs. 10-12 depend on `κ τ_dmp` only). The
+    /// start velocity (units/s at κ = 1) is rescaled accordingly.
+    pub(crate) fn rescale_duration(&mut self, duration: f64) {
+        let ratio = self.duration / duration;
+        for v in &mut self.start_velocity {
+            *v *= ratio;
+        }
+        self.duration = duration;
+    }
+
+    /// Phase at `time` seconds when run at `time_scale` κ (eq. 12, closed form).
+    pub fn phase_at(&self, time: f64, time_scale: f64) -> f64 {
+        self.phase.at_time(time, self.duration, time_scale)
+    }
+
+    /// Time at which the phase reaches `phase` when run at `time_scale` κ.
+    pub fn time_at_phase(&self, phase: f64, time_scale: f64) -> f64 {
+        self.phase.time_at(phase, self.duration, time_scale)
+    }
+
+    /// The forcing term `f(x)` (eq. 5 with phase factor) for every DoF; allocates (for inspection).
+    pub fn forcing_term(&self, phase: f64) -> Vec<f64> {
+        let mut scratch = vec![0.0; self.basis.len()];
+        let mut out = vec![0.0; self.dof];
+        self.forcing_term_into(phase, &mut scratch, &mut out);
+        out
+    }
+
+    /// Allocation-free forcing term: `scratch.len() ≥ n_basis()`, `out.len() == dof()`.
+    #[inline]
+    pub fn forcing_term_into(&self, phase: f64, scratch: &mut [f64], out: &mut [f64]) {
+        self.forcing_term_near(phase, None, scratch, out);
+    }
+
+    /// [`Dmp::forcing_term_into`] with a search hint for the active basis functions; returns the new hint.
+    #[inline]
+    pub(crate) fn forcing_term_near(
+        &self,
+        phase: f64,
+        hint: Option<usize>,
+        scratch: &mut [f64],
+        out: &mut [f64],
+    ) -> usize {
+        let band = self.basis.activate_near(phase, hint, scratch);
+        self.combine(band.lo, &scratch[band.lo..=band.hi], phase / band.sum, out);
+        band.peak
+    }
+
+    /// `out = scale · Σ_a activations[a] · w_{lo + a}` in fixed-size chunks of DoF (vectorisable).
+    #[inline]
+    pub(crate) fn combine(&self, lo: usize, activations: &[f64], scale: f64, out: &mut [f64]) {
+        let stride = self.stride;
+        let rows = &self.padded[lo * stride..(lo + activations.len()) * stride];
+        if stride == LANES {
+            // Up to LANES DoF (the common case): one fixed-size accumulator, rows of known length.
+            let mut acc = [0.0f64; LANES];
+            for (w, &a) in rows.chunks_exact(LANES).zip(activations) {
+                for (acc, &w) in acc.iter_mut().zip(w) {
+                    *acc += a * w;
+                }
+            }
+            for (o, a) in out.iter_mut().zip(acc) {
+                *o = a * scale;
+            }
+            return;
+        }
+        for (c, out) in out.chunks_mut(LANES).enumerate() {
+            let mut acc = [0.0f64; LANES];
+            for (row, &a) in rows.chunks_exact(stride).zip(activations) {
+                let w = &row[c * LANES..(c + 1) * LANES];
+                for (acc, &w) in acc.iter_mut().zip(w) {
+                    *acc += a * w;
+                }
+            }
+            for (o, a) in out.iter_mut().zip(acc) {
+                *o = a * scale;
+            }
+        }
+    }
+
+    /// Samples the movement every `dt` seconds from 0 to `κ τ_dmp` (the last sample at or just after it),
+    /// integrated with RK4.
+    ///
+    /// When `2 dt` is within [`RK4_OMEGA_STEP`]` / ω` (dt ≤ 2 ms for a 2 s movement at κ = 1), each RK4
+    /// step spans two samples and uses the sample in between as its midpoint, so the forcing term is
+    /// evaluated once per sample (half the cost of RK4 steps of `dt`); position and velocity at the middle
+    /// sample are the cubic Hermite interpolants of the step's ends (error `(2dt)⁴/384·|y⁽⁴⁾|`, ~1e−12 rad),
+    /// the acceleration there follows from eq. 10. Otherwise RK4 steps of `dt`. Either way the result
+    /// agrees with a fine-step rollout to ~1e−9 of the amplitude (test `rollouts_agree`).
+    pub fn rollout(&self, time_scale: f64, dt: f64) -> Result<Rollout> {
+        let end = check_time_scale(time_scale)? * self.duration;
+        let omega = (self.alpha_z * self.beta_z).sqrt() / (time_scale * self.duration);
+        if 2.0 * dt * omega <= RK4_OMEGA_STEP {
+            let steps = step_count(dt, end)?;
+            Ok(self.rollout_paired(time_scale, dt, steps))
+        } else {
+            self.rollout_with(time_scale, dt, end, Integrator::Rk4)
+        }
+    }
+
+    /// RK4 over pairs of samples `k → k+2` with the forcing at `k+1` as midpoint (see [`Dmp::rollout`]).
+    fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
+        let (dof, n) = (self.dof, steps + 1);
+        let t_scaled = time_scale * self.duration;
+        let system = System::new(self.alpha_z, self.beta_z, t_scaled);
+        let mut state = crate::runner::Transform::new(self, time_scale);
+        let mut out = RolloutWriter::new(n, dof);
+        let (mut f1, mut f2) = (vec![0.0; dof], vec![0.0; dof]);
+        let (mut y0, mut v0) = (vec![0.0; dof], vec![0.0; dof]);
+        let (mut ym, mut ydm, mut yddm) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+        let (mut vm, mut yd_unused) = (vec![0.0; dof], vec![0.0; dof]);
+        let mut scratch = vec![0.0; self.basis.len()];
+        let mut hint = None;
+        let phase_at = |k: usize| self.phase.at_time(k as f64 * dt, self.duration, time_scale);
+        let st = &mut state;
+        out.push_raw(0.0, 1.0, &st.y, &st.yd, &st.ydd);
+        let mut k = 0;
+        while k + 2 <= steps {
+            let (x1, x2) = (phase_at(k + 1), phase_at(k + 2));
+            hint = Some(self.forcing_term_near(x1, hint, &mut scratch, &mut f1));
+            hint = Some(self.forcing_term_near(x2, hint, &mut scratch, &mut f2));
+            y0.copy_from_slice(&st.y);
+            v0.copy_from_slice(&st.v);
+            let h = 2.0 * dt;
+            system.rk4_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, &f1, &f2, h);
+            for j in 0..dof {
+                // Cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T.
+                let (p0, p1) = (y0[j], st.y[j]);
+                let (m0, m1) = (v0[j] / t_scaled, st.v[j] / t_scaled);
+                ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
+                ydm[j] = 1.5 * (p1 - p0) / h - 0.25 * (m0 + m1);
+            }
+            // Acceleration at the middle from eq. 10 with the interpolated state (v = T ẏ).
+            for (v, yd) in vm.iter_mut().zip(&ydm) {
+                *v = yd * t_scaled;
+            }
+            system.outputs(&ym, &vm, &st.goal, &f1, &mut yd_unused, &mut yddm);
+            out.push_raw((k + 1) as f64 * dt, x1, &ym, &ydm, &yddm);
+            st.f_now.copy_from_slice(&f2);
+            st.update_outputs();
+            out.push_raw((k + 2) as f64 * dt, x2, &st.y, &st.yd, &st.ydd);
+            k += 2;
+        }
+        if k < steps {
+            let (xm, x1) =
+                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phase_at(k + 1));
+            st.advance(self, Integrator::Rk4, xm, x1, dt);
+            out.push_raw((k + 1) as f64 * dt, x1, &st.y, &st.yd, &st.ydd);
+        }
+        out.finish()
+    }
+
+    /// Samples every `dt` seconds from 0 to `end_time` (may exceed `κ τ_dmp`) with steps of `dt` of the
+    /// chosen integrator.
+    pub fn rollout_with(
+        &self,
+        time_scale: f64,
+        dt: f64,
+        end_time: f64,
+        integrator: Integrator,
+    ) -> Result<Rollout> {
+        check_time_scale(time_scale)?;
+        positive("dt", dt)?;
+        if !(end_time.is_finite() && end_time >= 0.0) {
+            return Err(PrimitivesError::InvalidParameter {
+                name: "end_time",
+                value: end_time,
+                expected: "finite and >= 0",
+            });
+        }
+        let steps = step_count(dt, end_time)?;
+        let mut runner = DmpRunner::with_integrator(self, time_scale, integrator)?;
+        let mut out = RolloutWriter::new(steps + 1, self.dof);
+        out.push(&runner);
+        for k in 1..=steps {
+            runner.step_to(self, k as f64 * dt);
+            out.push(&runner);
+        }
+        Ok(out.finish())
+    }
+
+    /// Samples at the given `times` (strictly increasing, ≥ 0), integrating from `t = 0` with steps of at
+    /// most `max_step`.
+    pub fn rollout_at_times(
+        &self,
+        time_scale: f64,
+        times: &[f64],
+        max_step: f64,
+        integrator: Integrator,
+    ) -> Result<Rollout> {
+        check_time_scale(time_scale)?;
+        positive("max_step", max_step)?;
+        validate_times(times, 1)?;
+        if times[0] < 0.0 {
+            return Err(PrimitivesError::InvalidParameter {
+                name: "first sample time",
+                value: times[0],
+                expected: ">= 0 (times are measured from the start of the movement)",
+            });
+        }
+        let mut runner = DmpRunner::with_integrator(self, time_scale, integrator)?;
+        let mut out = RolloutWriter::new(times.len(), self.dof);
+        for &t in times {
+            advance(&mut runner, self, t, max_step);
+            out.push(&runner);
+        }
+        Ok(out.finish())
+    }
+}
+
+impl Dmp {
+    /// Assembles a DMP from validated parts (builds the padded weight rows).
+    #[allow(clippy::too_many_arguments)]
+    fn assemble(
+        alpha_z: f64,
+        beta_z: f64,
+        phase: Phase,
+        basis: Basis,
+        duration: f64,
+        start: Vec<f64>,
+        start_velocity: Vec<f64>,
+        goal: Vec<f64>,
+        weights: Vec<f64>,
+    ) -> Self {
+        let dof = start.len();
+        let stride = dof.div_ceil(LANES) * LANES;
+        let mut padded = vec![0.0; basis.len() * stride];
+        for (row, w) in padded.chunks_exact_mut(stride).zip(weights.chunks_exact(dof)) {
+            row[..dof].copy_from_slice(w);
+        }
+        Dmp {
+            alpha_z,
+            beta_z,
+            phase,
+            basis,
+            duration,
+            dof,
+            start,
+            start_velocity,
+            goal,
+            weights,
+            padded,
+            stride,
+        }
+    }
+}
+
+/// Number of `dt` steps to reach `end_time` (the last sample at or just after it; an `end_time` within
+/// 1e−9 relative of a multiple of `dt` counts as that multiple).
+fn step_count(dt: f64, end_time: f64) -> Result<usize> {
+    let steps = end_time / dt;
+    let steps =
+        if (steps - steps.round()).abs() <= 1e-9 * steps.max(1.0) { steps.round() } else { steps.ceil() };
+    if steps > 1e8 {
+        return Err(PrimitivesError::InvalidParameter {
+            name: "dt",
+            value: dt,
+            expected: "at most 1e8 steps up to end_time",
+        });
+    }
+    Ok(steps as usize)
+}
+
+/// Integrates `runner` from its current time to `target` in equal steps of at most `max_step`.
+pub(crate) fn advance(runner: &mut DmpRunner, dmp: &Dmp, target: f64, max_step: f64) {
+    let start = runner.time();
+    let span = target - start;
+    if span <= 0.0 {
+        return;
+    }
+    let n = (span / max_step).ceil().max(1.0) as usize;
+    for s in 1..n {
+        runner.step_to(dmp, start + span * s as f64 / n as f64);
+    }
+    runner.step_to(dmp, target);
+}
+
+/// Collects runner samples into a [`Rollout`].
+pub(crate) struct RolloutWriter {
+    dof: usize,
+    times: Vec<f64>,
+    phases: Vec<f64>,
+    /// Row-major (sample × DoF) while collecting; transposed into the matrices at the end.
+    positions: Vec<f64>,
+    velocities: Vec<f64>,
+    accelerations: Vec<f64>,
+}
+
+impl RolloutWriter {
+    pub fn new(n: usize, dof: usize) -> Self {
+        Self {
+            dof,
+            times: Vec::with_capacity(n),
+            phases: Vec::with_capacity(n),
+            positions: Vec::with_capacity(n * dof),
+            velocities: Vec::with_capacity(n * dof),
+            accelerations: Vec::with_capacity(n * dof),
+        }
+    }
+
+    #[inline]
+    pub fn push(&mut self, runner: &DmpRunner) {
+        self.push_raw(
+            runner.time(),
+            runner.phase(),
+            runner.position(),
+            runner.velocity(),
+            runner.acceleration(),
+        );
+    }
+
+    #[inline]
+    pub fn push_raw(&mut self, time: f64, phase: f64, y: &[f64], yd: &[f64], ydd: &[f64]) {
+        self.times.push(time);
+        self.phases.push(phase);
+        self.positions.extend_from_slice(y);
+        self.velocities.extend_from_slice(yd);
+        self.accelerations.extend_from_slice(ydd);
+    }
+
+    pub fn finish(self) -> Rollout {
+        let (n, dof) = (self.times.len(), self.dof);
+        Rollout {
+            positions: to_matrix(&self.positions, n, dof),
+            velocities: to_matrix(&self.velocities, n, dof),
+            accelerations: to_matrix(&self.accelerations, n, dof),
+            times: self.times,
+            phases: self.phases,
+        }
+    }
+}
+
+/// Row-major `n × dof` data as a (column-major) matrix.
+fn to_matrix(rows: &[f64], n: usize, dof: usize) -> DMatrix<f64> {
+    let mut columns = vec![0.0; n * dof];
+    for (j, column) in columns.chunks_exact_mut(n.max(1)).enumerate().take(dof) {
+        for (c, row) in column.iter_mut().zip(rows.chunks_exact(dof)) {
+            *c = row[j];
+        }
+    }
+    DMatrix::from_vec(n, dof, columns)
+}
+
+/// The fit proper, on validated columns (`y[j * n + k]`) and relative times.
+#[allow(clippy::too_many_arguments)]
+fn fit_columns(
+    times: &[f64],
+    duration: f64,
+    dof: usize,
+    y: &[f64],
+    yd: &[f64],
+    ydd: &[f64],
+    config: &DmpConfig,
+    method: Regression,
+) -> Result<(Dmp, FitReport)> {
+    let n = times.len();
+    positive("duration", duration)?;
+    let phase = Phase::new(config.alpha_x)?;
+    let basis = Basis::new(config.n_basis, config.alpha_x, config.basis_overlap)?;
+    let (az, bz, tau) = (config.alpha_z, config.beta_z, duration);
+
+    let start: Vec<f64> = (0..dof).map(|j| y[j * n]).collect();
+    let goal: Vec<f64> = (0..dof).map(|j| y[j * n + n - 1]).collect();
+    let start_velocity: Vec<f64> = match config.initial_velocity {
+        InitialVelocity::FromData => (0..dof).map(|j| yd[j * n]).collect(),
+        InitialVelocity::Zero => vec![0.0; dof],
+    };
+
+    // Targets of eq. 8 in the form consistent with eqs. 3-4: f = τ² ÿ + α_z τ ẏ − α_z β_z (g − y).
+    let mut targets = vec![0.0; dof * n];
+    for (j, &g) in goal.iter().enumerate() {
+        for i in j * n..(j + 1) * n {
+            targets[i] = tau * tau * ydd[i] + az * tau * yd[i] - az * bz * (g - y[i]);
+        }
+    }
+    let phases: Vec<f64> = times.iter().map(|&t| phase.at_time(t, tau, 1.0)).collect();
+    let design = Design::new(&basis, &phases);
+    let weights = fit_weights(&basis, &design, &targets, dof, method)?;
+    let dmp = Dmp::assemble(az, bz, phase, basis, duration, start, start_velocity, goal, weights);
+
+    let (rmse, max_error) = reproduction_error(&dmp, &design, times, y);
+    let report = FitReport { method, n_samples: n, n_basis: dmp.basis.len(), rmse, max_error };
+    Ok((dmp, report))
+}
+
+/// RMSE and max error per DoF of an RK4 rollout at the data's time stamps (steps of at most
+/// `RK4_OMEGA_STEP / ω`) against the data `y[j * n + k]`.
+///
+/// Equivalent to `rollout_at_times(1.0, times, max_step, Rk4)`, but cheaper: the forcing term at the
+/// samples comes from the design matrix's activations (no new exponentials), and on a uniform grid whose
+/// double spacing is within `max_step` each RK4 step spans two samples, so the sample in between *is* the
+/// RK4 midpoint and no basis function is evaluated at all; the position at that middle sample is the cubic
+/// Hermite interpolant of the two ends (error `(2h)⁴/384 · |y⁽⁴⁾|`, ≈ 1e−12 rad at 2 × 2 ms for the test
+/// reach). Elsewhere (non-uniform grids, the last odd interval) each interval is integrated in substeps
+/// with the midpoints evaluated.
+fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let (n, dof, tau) = (times.len(), dmp.dof, dmp.duration);
+    let max_step = RK4_OMEGA_STEP * tau / (dmp.alpha_z * dmp.beta_z).sqrt();
+    let system = System::new(dmp.alpha_z, dmp.beta_z, tau);
+    let mut pos = dmp.start.clone();
+    let mut vel: Vec<f64> = dmp.start_velocity.iter().map(|v| v * tau).collect();
+    let (mut f0, mut fm, mut f1) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    let (mut pos0, mut vel0, mut middle) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    let mut scratch = vec![0.0; dmp.basis.len()];
+    let mut hint = None;
+    let mut sq = vec![0.0; dof];
+    let mut max_error = vec![0.0f64; dof];
+    let mut record = |k: usize, pos: &[f64]| {
+        for j in 0..dof {
+            let e = (pos[j] - y[j * n + k]).abs();
+            sq[j] += e * e;
+            max_error[j] = max_error[j].max(e);
+        }
+    };
+    let sample_forcing = |k: usize, out: &mut [f64]| {
+        let (lo, row) = design.row(k);
+        dmp.combine(lo, row, design.phases[k], out);
+    };
+    record(0, &pos);
+    sample_forcing(0, &mut f0);
+    let h = times[1] - times[0];
+    let uniform = 2.0 * h <= max_step && times.windows(2).all(|w| ((w[1] - w[0]) - h).abs() <= 1e-9 * h);
+    let mut k = 0;
+    if uniform {
+        while k + 2 < n {
+            sample_forcing(k + 1, &mut fm);
+            sample_forcing(k + 2, &mut f1);
+            pos0.copy_from_slice(&pos);
+            vel0.copy_from_slice(&vel);
+            let step = times[k + 2] - times[k];
+            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, step);
+            for j in 0..dof {
+                // Cubic Hermite at the middle: (p0 + p1)/2 + H (ṗ0 − ṗ1)/8, with ṗ = v / τ.
+                middle[j] = 0.5 * (pos0[j] + pos[j]) + step / 8.0 * (vel0[j] - vel[j]) / tau;
+            }
+            record(k + 1, &middle);
+            record(k + 2, &pos);
+            std::mem::swap(&mut f0, &mut f1);
+            k += 2;
+        }
+    }
+    while k + 1 < n {
+        let (ta, tb) = (times[k], times[k + 1]);
+        let sub = ((tb - ta) / max_step).ceil().max(1.0) as usize;
+        for s in 0..sub {
+            let t0 = ta + (tb - ta) * s as f64 / sub as f64;
+            let t1 = if s + 1 == sub { tb } else { ta + (tb - ta) * (s + 1) as f64 / sub as f64 };
+            let xm = dmp.phase.at_time(0.5 * (t0 + t1), tau, 1.0);
+            hint = Some(dmp.forcing_term_near(xm, hint, &mut scratch, &mut fm));
+            if s + 1 == sub {
+                sample_forcing(k + 1, &mut f1);
+            } else {
+                let x1 = dmp.phase.at_time(t1, tau, 1.0);
+                hint = Some(dmp.forcing_term_near(x1, hint, &mut scratch, &mut f1));
+            }
+            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, t1 - t0);
+            std::mem::swap(&mut f0, &mut f1);
+        }
+        record(k + 1, &pos);
+        k += 1;
+    }
+    let rmse = sq.iter().map(|s| (s / n as f64).sqrt()).collect();
+    (rmse, max_error)
+}
+
+/// Checks a per-DoF vector: right length, all finite.
+pub(crate) fn check_vector(what: &'static str, v: &[f64], dof: usize) -> Result<()> {
+    if v.len() != dof {
+        return Err(PrimitivesError::DofMismatch { what: what.to_string(), expected: dof, got: v.len() });
+    }
+    if let Some((j, &value)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(PrimitivesError::NonFinite { what, index: 0, dof: j, value });
+    }
+    Ok(())
+}
+
+/// The serialized form of a [`Dmp`] (JSON-friendly: weights per DoF).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct DmpData {
+    format_version: u32,
+    alpha_z: f64,
+    beta_z: f64,
+    alpha_x: f64,
+    duration: f64,
+    start: Vec<f64>,
+    start_velocity: Vec<f64>,
+    goal: Vec<f64>,
+    centres: Vec<f64>,
+    widths: Vec<f64>,
+    /// `weights[j][i]`: DoF `j`, basis function `i`.
+    weights: Vec<Vec<f64>>,
+}
+
+impl From<Dmp> for DmpData {
+    fn from(d: Dmp) -> Self {
+        let nb = d.basis.len();
+        let weights = (0..d.dof).map(|j| (0..nb).map(|i| d.weights[i * d.dof + j]).collect()).collect();
+        DmpData {
+            format_version: FORMAT_VERSION,
+            alpha_z: d.alpha_z,
+            beta_z: d.beta_z,
+            alpha_x: d.phase.alpha_x,
+            duration: d.duration,
+            start: d.start,
+            start_velocity: d.start_velocity,
+            goal: d.goal,
+            centres: d.basis.centres().to_vec(),
+            widths: d.basis.widths().to_vec(),
+            weights,
+        }
+    }
+}
+
+impl TryFrom<DmpData> for Dmp {
+    type Error = PrimitivesError;
+
+    fn try_from(d: DmpData) -> Result<Self> {
+        if d.format_version > FORMAT_VERSION {
+            return Err(PrimitivesError::UnsupportedFormatVersion {
+                what: "DMP",
+                found: d.format_version,
+                supported: FORMAT_VERSION,
+            });
+        }
+        let invalid = |reason: String| PrimitivesError::InvalidData { what: "DMP", reason };
+        for (name, v) in
+            [("alpha_z", d.alpha_z), ("beta_z", d.beta_z), ("alpha_x", d.alpha_x), ("duration", d.duration)]
+        {
+            positive(name, v).map_err(|e| invalid(e.to_string()))?;
+        }
+        let basis = Basis::from_parts(d.centres, d.widths)?;
+        let dof = d.start.len();
+        if dof == 0 {
+            return Err(invalid("no degrees of freedom (empty start)".into()));
+        }
+        for (what, v) in [("start", &d.start), ("start_velocity", &d.start_velocity), ("goal", &d.goal)] {
+            check_vector(what, v, dof).map_err(|e| invalid(e.to_string()))?;
+        }
+        if d.weights.len() != dof {
+            return Err(invalid(format!("weights for {} DoF, start has {dof}", d.weights.len())));
+        }
+        let nb = basis.len();
+        let mut weights = vec![0.0; nb * dof];
+        for (j, wj) in d.weights.iter().enumerate() {
+            if wj.len() != nb {
+                return Err(invalid(format!(
+                    "DoF {j} has {} weights, need one per basis function ({nb})",
+                    wj.len()
+                )));
+            }
+            for (i, &w) in wj.iter().enumerate() {
+                if !w.is_finite() {
+                    return Err(invalid(format!("weight {i} of DoF {j} is {w}; weights must be finite")));
+                }
+                weights[i * dof + j] = w;
+            }
+        }
+        Ok(Dmp::assemble(
+            d.alpha_z,
+            d.beta_z,
+            Phase { alpha_x: d.alpha_x },
+            basis,
+            d.duration,
+            d.start,
+            d.start_velocity,
+            d.goal,
+            weights,
+        ))
+    }
+}
+
+impl Dmp {
+    /// JSON text of this DMP (with `format_version`).
+    pub fn to_json(&self) -> Result<String> {
+        Ok(serde_json::to_string(self)?)
+    }
+
+    /// Reads a DMP written by [`Dmp::to_json`]; a newer `format_version` is rejected with
+    /// [`PrimitivesError::UnsupportedFormatVersion`] before any other field is interpreted.
+    pub fn from_json(text: &str) -> Result<Self> {
+        let value: serde_json::Value = serde_json::from_str(text)?;
+        check_version(&value, "DMP")?;
+        Ok(serde_json::from_value(value)?)
+    }
+}
+
+/// Reads `format_version` from a JSON object and rejects versions newer than [`FORMAT_VERSION`].
+pub(crate) fn check_version(value: &serde_json::Value, what: &'static str) -> Result<()> {
+    match value.get("format_version").and_then(|v| v.as_u64()) {
+        Some(v) if v > FORMAT_VERSION as u64 => Err(PrimitivesError::UnsupportedFormatVersion {
+            what,
+            found: u32::try_from(v).unwrap_or(u32::MAX),
+            supported: FORMAT_VERSION,
+        }),
+        Some(_) => Ok(()),
+        None => {
+            Err(PrimitivesError::InvalidData { what, reason: "missing or non-integer format_version".into() })
+        }
+    }
+}

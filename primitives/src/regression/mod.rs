@@ -1,0 +1,102 @@
+//! Learning the weights `w_i` of the forcing term (eq. 5) from target values `f_target` (eq. 8 / eq. 13).
+//!
+//! The forcing term of this crate is `f(x) = x · Σ w_i ψ_i(x) / Σ ψ_i(x)` (see [`crate::dmp`] for why the
+//! phase factor `x`), so the model is linear in the weights: `f(x_k) = Σ_i φ_i(x_k) w_i` with design
+//! rows `φ_i(x) = x ψ_i(x) / Σ_j ψ_j(x)`. Two estimators are provided:
+//!
+//! * [`Regression::Lwr`] — the paper's locally weighted regression ([`lwr`]): each weight is fitted on its
+//!   own, `w_i = Σ_k ψ_i(x_k) x_k f_k / Σ_k ψ_i(x_k) x_k²`. Cheap and local, but biased where the target
+//!   curves within a basis width.
+//! * [`Regression::Ridge`] — global ridge least squares ([`ridge`]): `(ΦᵀΦ + λI) w = Φᵀ f`. The Gram matrix
+//!   `ΦᵀΦ` is the same for every degree of freedom, so it is built and Cholesky-factored once and solved for
+//!   all DoF together. Much more accurate for the same number of basis functions.
+//!
+//! Both work on the sparse band of active basis functions per sample ([`crate::basis::Band`]), so the cost
+//! grows with samples × (active functions)², not samples × N².
+
+pub mod lwr;
+pub mod ridge;
+
+use serde::{Deserialize, Serialize};
+
+use crate::basis::Basis;
+use crate::error::Result;
+
+/// Default ridge regularisation `λ` (on the Gram matrix `ΦᵀΦ`, whose diagonal is of the order of the
+/// number of samples per basis function times `x²`, i.e. 0.1–20 for typical demonstrations): small enough
+/// not to bias a fit measurably, large enough to keep the normal equations well conditioned.
+pub const DEFAULT_RIDGE_LAMBDA: f64 = 1e-8;
+
+/// How the forcing-term weights are learned from the targets of eq. 8.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "method", rename_all = "snake_case")]
+pub enum Regression {
+    /// Global ridge least squares with regularisation `lambda ≥ 0` added to the Gram matrix diagonal.
+    Ridge { lambda: f64 },
+    /// The paper's locally weighted regression (one weighted least-squares problem per basis function).
+    Lwr,
+}
+
+impl Default for Regression {
+    /// `Ridge { lambda: DEFAULT_RIDGE_LAMBDA }`.
+    fn default() -> Self {
+        Self::Ridge { lambda: DEFAULT_RIDGE_LAMBDA }
+    }
+}
+
+/// The design matrix stored as one band of active basis functions per sample.
+pub(crate) struct Design {
+    /// Per sample: first active basis function.
+    pub lo: Vec<usize>,
+    /// Per sample: offset of its band in `values` (band length = `offset[k+1] − offset[k]`).
+    pub offset: Vec<usize>,
+    /// Normalised activations `ψ_i / Σψ` of each band, concatenated.
+    pub values: Vec<f64>,
+    /// Per sample: `Σψ` (raw sum, possibly 0 after underflow — only used by LWR as a weight scale).
+    pub raw_sum: Vec<f64>,
+    /// Per sample phase `x_k`.
+    pub phases: Vec<f64>,
+}
+
+impl Design {
+    pub fn new(basis: &Basis, phases: &[f64]) -> Self {
+        let n = phases.len();
+        let mut scratch = vec![0.0; basis.len()];
+        let mut lo = Vec::with_capacity(n);
+        let mut offset = Vec::with_capacity(n + 1);
+        let mut values = Vec::with_capacity(n * 12);
+        let mut raw_sum = Vec::with_capacity(n);
+        offset.push(0);
+        let mut hint = None;
+        for &x in phases {
+            let band = basis.activate_near(x, hint, &mut scratch);
+            hint = Some(band.peak);
+            let inv = 1.0 / band.sum;
+            values.extend(scratch[band.lo..=band.hi].iter().map(|a| a * inv));
+            lo.push(band.lo);
+            offset.push(values.len());
+            raw_sum.push(band.sum * crate::exp::exp_nonpositive(-band.min_exponent));
+        }
+        Self { lo, offset, values, raw_sum, phases: phases.to_vec() }
+    }
+
+    /// Band of sample `k`: first index and the normalised activations.
+    #[inline]
+    pub fn row(&self, k: usize) -> (usize, &[f64]) {
+        (self.lo[k], &self.values[self.offset[k]..self.offset[k + 1]])
+    }
+}
+
+/// Learns weights `w[i * dof + j]` for column-major targets `targets[j * n + k]` at the design's phases.
+pub(crate) fn fit_weights(
+    basis: &Basis,
+    design: &Design,
+    targets: &[f64],
+    dof: usize,
+    method: Regression,
+) -> Result<Vec<f64>> {
+    match method {
+        Regression::Ridge { lambda } => ridge::fit(basis.len(), design, targets, dof, lambda),
+        Regression::Lwr => Ok(lwr::fit(basis.len(), design, targets, dof)),
+    }
+}
