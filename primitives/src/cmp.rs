@@ -426,22 +426,22 @@ impl CmpRunner {
 
     /// Desired joint positions `q_d`.
     pub fn position(&self) -> &[f64] {
-        &self.kinematic.y
+        self.kinematic.position()
     }
 
     /// Desired joint velocities `q̇_d` (rad/s at κ).
     pub fn velocity(&self) -> &[f64] {
-        &self.kinematic.yd
+        self.kinematic.velocity()
     }
 
     /// Desired joint accelerations `q̈_d`.
     pub fn acceleration(&self) -> &[f64] {
-        &self.kinematic.ydd
+        self.kinematic.acceleration()
     }
 
     /// Feed-forward torques `τ_ff` of eq. 14 for this κ.
     pub fn feedforward_torque(&self) -> &[f64] {
-        &self.torque.y
+        self.torque.position()
     }
 
     /// Shared phase `x`.

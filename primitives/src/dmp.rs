@@ -199,7 +199,7 @@ pub struct Dmp {
 }
 
 /// Width of the fixed-size accumulator of the forcing term (DoF are processed in chunks of this many).
-const LANES: usize = 8;
+use crate::integrate::LANES;
 
 impl Dmp {
     /// Learns a DMP from positions sampled at `times` (strictly increasing, uniform or not).
@@ -387,8 +387,9 @@ impl Dmp {
             // Up to LANES DoF (the common case): one fixed-size accumulator, rows of known length.
             let mut acc = [0.0f64; LANES];
             for (w, &a) in rows.chunks_exact(LANES).zip(activations) {
-                for (acc, &w) in acc.iter_mut().zip(w) {
-                    *acc += a * w;
+                let w: &[f64; LANES] = w.try_into().expect("padded weight row");
+                for l in 0..LANES {
+                    acc[l] += a * w[l];
                 }
             }
             for (o, a) in out.iter_mut().zip(acc) {
@@ -437,15 +438,18 @@ impl Dmp {
         let system = System::new(self.alpha_z, self.beta_z, t_scaled);
         let mut state = crate::runner::Transform::new(self, time_scale);
         let mut out = RolloutWriter::new(n, dof);
-        let (mut f1, mut f2) = (vec![0.0; dof], vec![0.0; dof]);
-        let (mut y0, mut v0) = (vec![0.0; dof], vec![0.0; dof]);
-        let (mut ym, mut ydm, mut yddm) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
-        let (mut vm, mut yd_unused) = (vec![0.0; dof], vec![0.0; dof]);
+        // Padded like the state (see `Transform`), so every per-DoF loop runs in fixed-size chunks.
+        let stride = self.stride;
+        let (mut f1, mut f2) = (vec![0.0; stride], vec![0.0; stride]);
+        let (mut y0, mut v0) = (vec![0.0; stride], vec![0.0; stride]);
+        let (mut ym, mut ydm, mut yddm) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
+        let (mut vm, mut yd_unused) = (vec![0.0; stride], vec![0.0; stride]);
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;
         let phase_at = |k: usize| self.phase.at_time(k as f64 * dt, self.duration, time_scale);
         let st = &mut state;
-        out.push_raw(0.0, 1.0, &st.y, &st.yd, &st.ydd);
+        out.push_raw(0.0, 1.0, st.position(), st.velocity(), st.acceleration());
+        let h = 2.0 * dt;
         let mut k = 0;
         while k + 2 <= steps {
             let (x1, x2) = (phase_at(k + 1), phase_at(k + 2));
@@ -453,31 +457,28 @@ impl Dmp {
             hint = Some(self.forcing_term_near(x2, hint, &mut scratch, &mut f2));
             y0.copy_from_slice(&st.y);
             v0.copy_from_slice(&st.v);
-            let h = 2.0 * dt;
             system.rk4_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, &f1, &f2, h);
-            for j in 0..dof {
+            for j in 0..stride {
                 // Cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T.
                 let (p0, p1) = (y0[j], st.y[j]);
                 let (m0, m1) = (v0[j] / t_scaled, st.v[j] / t_scaled);
                 ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
                 ydm[j] = 1.5 * (p1 - p0) / h - 0.25 * (m0 + m1);
-            }
-            // Acceleration at the middle from eq. 10 with the interpolated state (v = T ẏ).
-            for (v, yd) in vm.iter_mut().zip(&ydm) {
-                *v = yd * t_scaled;
+                // The acceleration at the middle follows from eq. 10 with the interpolated state (v = T ẏ).
+                vm[j] = ydm[j] * t_scaled;
             }
             system.outputs(&ym, &vm, &st.goal, &f1, &mut yd_unused, &mut yddm);
-            out.push_raw((k + 1) as f64 * dt, x1, &ym, &ydm, &yddm);
-            st.f_now.copy_from_slice(&f2);
+            out.push_raw((k + 1) as f64 * dt, x1, &ym[..dof], &ydm[..dof], &yddm[..dof]);
+            std::mem::swap(&mut st.f_now, &mut f2);
             st.update_outputs();
-            out.push_raw((k + 2) as f64 * dt, x2, &st.y, &st.yd, &st.ydd);
+            out.push_raw((k + 2) as f64 * dt, x2, st.position(), st.velocity(), st.acceleration());
             k += 2;
         }
         if k < steps {
             let (xm, x1) =
                 (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phase_at(k + 1));
             st.advance(self, Integrator::Rk4, xm, x1, dt);
-            out.push_raw((k + 1) as f64 * dt, x1, &st.y, &st.yd, &st.ydd);
+            out.push_raw((k + 1) as f64 * dt, x1, st.position(), st.velocity(), st.acceleration());
         }
         out.finish()
     }
@@ -555,7 +556,7 @@ impl Dmp {
         weights: Vec<f64>,
     ) -> Self {
         let dof = start.len();
-        let stride = dof.div_ceil(LANES) * LANES;
+        let stride = crate::runner::padded_len(dof);
         let mut padded = vec![0.0; basis.len() * stride];
         for (row, w) in padded.chunks_exact_mut(stride).zip(weights.chunks_exact(dof)) {
             row[..dof].copy_from_slice(w);
@@ -608,11 +609,15 @@ pub(crate) fn advance(runner: &mut DmpRunner, dmp: &Dmp, target: f64, max_step: 
 }
 
 /// Collects runner samples into a [`Rollout`].
+///
+/// Samples are staged row by row (sequential appends) and moved into the column-major matrices once at the
+/// end by `DMatrix::from_fn`, which writes each column sequentially into uninitialised storage (no zeroing
+/// pass, no second buffer per matrix).
 pub(crate) struct RolloutWriter {
     dof: usize,
     times: Vec<f64>,
     phases: Vec<f64>,
-    /// Row-major (sample × DoF) while collecting; transposed into the matrices at the end.
+    /// Row-major (sample × DoF) while collecting.
     positions: Vec<f64>,
     velocities: Vec<f64>,
     accelerations: Vec<f64>,
@@ -641,36 +646,27 @@ impl RolloutWriter {
         );
     }
 
+    /// Appends one sample (`y`, `yd`, `ydd` of length `dof`).
     #[inline]
     pub fn push_raw(&mut self, time: f64, phase: f64, y: &[f64], yd: &[f64], ydd: &[f64]) {
         self.times.push(time);
         self.phases.push(phase);
-        self.positions.extend_from_slice(y);
-        self.velocities.extend_from_slice(yd);
-        self.accelerations.extend_from_slice(ydd);
+        self.positions.extend_from_slice(&y[..self.dof]);
+        self.velocities.extend_from_slice(&yd[..self.dof]);
+        self.accelerations.extend_from_slice(&ydd[..self.dof]);
     }
 
     pub fn finish(self) -> Rollout {
         let (n, dof) = (self.times.len(), self.dof);
+        let matrix = |rows: &[f64]| DMatrix::from_fn(n, dof, |k, j| rows[k * dof + j]);
         Rollout {
-            positions: to_matrix(&self.positions, n, dof),
-            velocities: to_matrix(&self.velocities, n, dof),
-            accelerations: to_matrix(&self.accelerations, n, dof),
+            positions: matrix(&self.positions),
+            velocities: matrix(&self.velocities),
+            accelerations: matrix(&self.accelerations),
             times: self.times,
             phases: self.phases,
         }
     }
-}
-
-/// Row-major `n × dof` data as a (column-major) matrix.
-fn to_matrix(rows: &[f64], n: usize, dof: usize) -> DMatrix<f64> {
-    let mut columns = vec![0.0; n * dof];
-    for (j, column) in columns.chunks_exact_mut(n.max(1)).enumerate().take(dof) {
-        for (c, row) in column.iter_mut().zip(rows.chunks_exact(dof)) {
-            *c = row[j];
-        }
-    }
-    DMatrix::from_vec(n, dof, columns)
 }
 
 /// The fit proper, on validated columns (`y[j * n + k]`) and relative times.

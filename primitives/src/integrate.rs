@@ -22,7 +22,8 @@
 //! [`crate::Dmp::rollout`] additionally pairs RK4 steps over two samples so that the middle sample is the
 //! midpoint (one forcing evaluation per sample, see there).
 //!
-//! The functions here work on slices (one entry per DoF) and never allocate.
+//! The functions here work on slices (one entry per DoF) and never allocate; slices whose length is a
+//! multiple of `LANES` (the runners pad their state with zeros) run entirely in fixed-size, vectorised chunks.
 
 use serde::{Deserialize, Serialize};
 
@@ -36,6 +37,9 @@ pub enum Integrator {
     #[default]
     Rk4,
 }
+
+/// DoF processed per fixed-size (vectorisable) chunk; callers pad their state to a multiple of this.
+pub(crate) const LANES: usize = 8;
 
 /// The constants of the transformation system for one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,9 +69,29 @@ impl System {
     #[inline]
     pub fn euler_step(&self, y: &mut [f64], v: &mut [f64], goal: &[f64], f0: &[f64], dt: f64) {
         let h = dt * self.inv_duration;
-        for (((y, v), &g), &f) in y.iter_mut().zip(v.iter_mut()).zip(goal).zip(f0) {
+        let one = |y: &mut f64, v: &mut f64, g: f64, f: f64| {
             *v += dt * self.v_dot(*y, *v, g, f);
             *y += h * *v;
+        };
+        let n = y.len();
+        let (v, goal, f0) = (&mut v[..n], &goal[..n], &f0[..n]);
+        let split = n - n % LANES;
+        let (y_l, y_r) = y.split_at_mut(split);
+        let (v_l, v_r) = v.split_at_mut(split);
+        let lanes = y_l
+            .chunks_exact_mut(LANES)
+            .zip(v_l.chunks_exact_mut(LANES))
+            .zip(goal.chunks_exact(LANES).zip(f0.chunks_exact(LANES)));
+        for ((y, v), (g, f)) in lanes {
+            let (y, v): (&mut [f64; LANES], &mut [f64; LANES]) =
+                (y.try_into().unwrap(), v.try_into().unwrap());
+            let (g, f): (&[f64; LANES], &[f64; LANES]) = (g.try_into().unwrap(), f.try_into().unwrap());
+            for l in 0..LANES {
+                one(&mut y[l], &mut v[l], g[l], f[l]);
+            }
+        }
+        for (((y, v), &g), &f) in y_r.iter_mut().zip(v_r).zip(&goal[split..]).zip(&f0[split..]) {
+            one(y, v, g, f);
         }
     }
 
@@ -87,23 +111,41 @@ impl System {
         let inv_t = self.inv_duration;
         let half = 0.5 * dt;
         let sixth = dt / 6.0;
-        let n = y.len();
-        let (v, goal, f0, fm, f1) = (&mut v[..n], &goal[..n], &f0[..n], &fm[..n], &f1[..n]);
-        for j in 0..n {
-            let (y0, v0, g) = (y[j], v[j], goal[j]);
+        let one = |y: &mut f64, v: &mut f64, g: f64, f0: f64, fm: f64, f1: f64| {
+            let (y0, v0) = (*y, *v);
             let k1y = v0 * inv_t;
-            let k1v = self.v_dot(y0, v0, g, f0[j]);
+            let k1v = self.v_dot(y0, v0, g, f0);
             let (y2, v2) = (y0 + half * k1y, v0 + half * k1v);
             let k2y = v2 * inv_t;
-            let k2v = self.v_dot(y2, v2, g, fm[j]);
+            let k2v = self.v_dot(y2, v2, g, fm);
             let (y3, v3) = (y0 + half * k2y, v0 + half * k2v);
             let k3y = v3 * inv_t;
-            let k3v = self.v_dot(y3, v3, g, fm[j]);
+            let k3v = self.v_dot(y3, v3, g, fm);
             let (y4, v4) = (y0 + dt * k3y, v0 + dt * k3v);
             let k4y = v4 * inv_t;
-            let k4v = self.v_dot(y4, v4, g, f1[j]);
-            y[j] = y0 + sixth * (k1y + 2.0 * (k2y + k3y) + k4y);
-            v[j] = v0 + sixth * (k1v + 2.0 * (k2v + k3v) + k4v);
+            let k4v = self.v_dot(y4, v4, g, f1);
+            *y = y0 + sixth * (k1y + 2.0 * (k2y + k3y) + k4y);
+            *v = v0 + sixth * (k1v + 2.0 * (k2v + k3v) + k4v);
+        };
+        let n = y.len();
+        let (v, goal, f0, fm, f1) = (&mut v[..n], &goal[..n], &f0[..n], &fm[..n], &f1[..n]);
+        let split = n - n % LANES;
+        for c in (0..split).step_by(LANES) {
+            let r = c..c + LANES;
+            let y: &mut [f64; LANES] = (&mut y[r.clone()]).try_into().unwrap();
+            let v: &mut [f64; LANES] = (&mut v[r.clone()]).try_into().unwrap();
+            let g: &[f64; LANES] = goal[r.clone()].try_into().unwrap();
+            let (a, m, b): (&[f64; LANES], &[f64; LANES], &[f64; LANES]) = (
+                f0[r.clone()].try_into().unwrap(),
+                fm[r.clone()].try_into().unwrap(),
+                f1[r].try_into().unwrap(),
+            );
+            for l in 0..LANES {
+                one(&mut y[l], &mut v[l], g[l], a[l], m[l], b[l]);
+            }
+        }
+        for j in split..n {
+            one(&mut y[j], &mut v[j], goal[j], f0[j], fm[j], f1[j]);
         }
     }
 
@@ -113,7 +155,21 @@ impl System {
         let inv_t = self.inv_duration;
         let n = y.len();
         let (v, goal, f, yd, ydd) = (&v[..n], &goal[..n], &f[..n], &mut yd[..n], &mut ydd[..n]);
-        for j in 0..n {
+        let split = n - n % LANES;
+        for c in (0..split).step_by(LANES) {
+            let r = c..c + LANES;
+            let (yc, vc): (&[f64; LANES], &[f64; LANES]) =
+                (y[r.clone()].try_into().unwrap(), v[r.clone()].try_into().unwrap());
+            let (g, fc): (&[f64; LANES], &[f64; LANES]) =
+                (goal[r.clone()].try_into().unwrap(), f[r.clone()].try_into().unwrap());
+            let yd: &mut [f64; LANES] = (&mut yd[r.clone()]).try_into().unwrap();
+            let ydd: &mut [f64; LANES] = (&mut ydd[r]).try_into().unwrap();
+            for l in 0..LANES {
+                yd[l] = vc[l] * inv_t;
+                ydd[l] = self.v_dot(yc[l], vc[l], g[l], fc[l]) * inv_t;
+            }
+        }
+        for j in split..n {
             yd[j] = v[j] * inv_t;
             ydd[j] = self.v_dot(y[j], v[j], goal[j], f[j]) * inv_t;
         }

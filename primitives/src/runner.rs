@@ -8,14 +8,19 @@
 
 use crate::dmp::{check_vector, Dmp};
 use crate::error::{time_scale as check_time_scale, PrimitivesError, Result};
-use crate::integrate::{Integrator, System};
+use crate::integrate::{Integrator, System, LANES};
 use crate::phase::Phase;
 
 /// The integrated state of one DMP (all DoF) and its scratch buffers; shared by [`DmpRunner`] and
 /// [`crate::CmpRunner`].
+///
+/// Every per-DoF buffer is padded with zeros to a multiple of [`LANES`] (the padding stays zero: its goal,
+/// start and forcing are zero), so the integrator and the forcing term run in fixed-size, vectorised chunks;
+/// the accessors return the first `dof` entries.
 #[derive(Debug, Clone)]
 pub(crate) struct Transform {
     pub system: System,
+    pub dof: usize,
     pub y: Vec<f64>,
     /// Scaled velocity `v = T ẏ` of eq. 11.
     pub v: Vec<f64>,
@@ -40,27 +45,35 @@ pub(crate) struct Transform {
 impl Transform {
     pub fn new(dmp: &Dmp, time_scale: f64) -> Self {
         let dof = dmp.dof();
+        let stride = padded_len(dof);
+        let padded = |v: &[f64]| {
+            let mut p = vec![0.0; stride];
+            p[..dof].copy_from_slice(v);
+            p
+        };
         let system = System::new(dmp.alpha_z(), dmp.beta_z(), time_scale * dmp.duration());
         let mut scratch = vec![0.0; dmp.n_basis()];
-        let mut f_start = vec![0.0; dof];
+        let mut f_start = vec![0.0; stride];
         dmp.forcing_term_into(1.0, &mut scratch, &mut f_start);
         // v = κ τ ẏ and ẏ(0) = start_velocity / κ, so v(0) = τ · start_velocity for every κ.
-        let v_start: Vec<f64> = dmp.start_velocity().iter().map(|v| v * dmp.duration()).collect();
+        let v_start: Vec<f64> =
+            padded(&dmp.start_velocity().iter().map(|v| v * dmp.duration()).collect::<Vec<_>>());
         let mut t = Transform {
             system,
-            y: dmp.start().to_vec(),
+            dof,
+            y: padded(dmp.start()),
             v: v_start.clone(),
-            yd: vec![0.0; dof],
-            ydd: vec![0.0; dof],
-            goal: dmp.goal().to_vec(),
+            yd: vec![0.0; stride],
+            ydd: vec![0.0; stride],
+            goal: padded(dmp.goal()),
             f_now: f_start.clone(),
-            f_mid: vec![0.0; dof],
-            f_next: vec![0.0; dof],
+            f_mid: vec![0.0; stride],
+            f_next: vec![0.0; stride],
             scratch,
             hint: None,
-            start: dmp.start().to_vec(),
+            start: padded(dmp.start()),
             v_start,
-            goal_start: dmp.goal().to_vec(),
+            goal_start: padded(dmp.goal()),
             f_start,
             n_basis: dmp.n_basis(),
         };
@@ -82,12 +95,30 @@ impl Transform {
         self.update_outputs();
     }
 
+    /// Position `y` (first `dof` entries).
+    #[inline]
+    pub fn position(&self) -> &[f64] {
+        &self.y[..self.dof]
+    }
+
+    /// Velocity `ẏ` (first `dof` entries).
+    #[inline]
+    pub fn velocity(&self) -> &[f64] {
+        &self.yd[..self.dof]
+    }
+
+    /// Acceleration `ÿ` (first `dof` entries).
+    #[inline]
+    pub fn acceleration(&self) -> &[f64] {
+        &self.ydd[..self.dof]
+    }
+
     /// Whether `dmp` has the shape this state was built for.
     pub fn check(&self, dmp: &Dmp, what: &str) -> Result<()> {
-        if dmp.dof() != self.y.len() {
+        if dmp.dof() != self.dof {
             return Err(PrimitivesError::DofMismatch {
                 what: format!("{what} passed to step()"),
-                expected: self.y.len(),
+                expected: self.dof,
                 got: dmp.dof(),
             });
         }
@@ -134,9 +165,9 @@ impl Transform {
     }
 
     pub fn set_state(&mut self, position: &[f64], velocity: &[f64]) -> Result<()> {
-        check_vector("position", position, self.y.len())?;
-        check_vector("velocity", velocity, self.y.len())?;
-        self.y.copy_from_slice(position);
+        check_vector("position", position, self.dof)?;
+        check_vector("velocity", velocity, self.dof)?;
+        self.y[..self.dof].copy_from_slice(position);
         for (v, &yd) in self.v.iter_mut().zip(velocity) {
             *v = yd * self.system.scaled_duration;
         }
@@ -145,11 +176,18 @@ impl Transform {
     }
 
     pub fn set_goal(&mut self, goal: &[f64]) -> Result<()> {
-        check_vector("goal", goal, self.y.len())?;
-        self.goal.copy_from_slice(goal);
+        check_vector("goal", goal, self.dof)?;
+        self.goal[..self.dof].copy_from_slice(goal);
         self.update_outputs();
         Ok(())
     }
+}
+
+/// `dof` rounded up to a multiple of [`LANES`] (the length of every padded per-DoF buffer; equal to the
+/// stride of [`Dmp`]'s padded weight rows).
+#[inline]
+pub(crate) fn padded_len(dof: usize) -> usize {
+    dof.div_ceil(LANES) * LANES
 }
 
 /// Checks a step length: finite and ≥ 0.
@@ -266,27 +304,27 @@ impl DmpRunner {
 
     /// Desired position `y`.
     pub fn position(&self) -> &[f64] {
-        &self.state.y
+        self.state.position()
     }
 
     /// Desired velocity `ẏ` (units/s, wall clock at κ).
     pub fn velocity(&self) -> &[f64] {
-        &self.state.yd
+        self.state.velocity()
     }
 
     /// Desired acceleration `ÿ` (units/s²).
     pub fn acceleration(&self) -> &[f64] {
-        &self.state.ydd
+        self.state.acceleration()
     }
 
     /// Forcing term `f(x)` at the current phase.
     pub fn forcing_term(&self) -> &[f64] {
-        &self.state.f_now
+        &self.state.f_now[..self.state.dof]
     }
 
     /// Current goal.
     pub fn goal(&self) -> &[f64] {
-        &self.state.goal
+        &self.state.goal[..self.state.dof]
     }
 
     /// Phase `x` (1 at the start).
@@ -311,7 +349,7 @@ impl DmpRunner {
 
     /// Number of DoF.
     pub fn dof(&self) -> usize {
-        self.state.y.len()
+        self.state.dof
     }
 
     /// `κ τ_dmp`, the duration of the movement at this κ.

@@ -170,9 +170,9 @@ fn insert_torque_rescales_wall_clock_dmps_and_rejects_foreign_phases() {
 }
 
 /// Acceptance: serialization round trip. JSON carries format_version; reading gives back the same CMP.
-/// serde_json writes the shortest representation that reads back to the same f64, but its default parser
-/// may land one ulp off (measured: 34 of 350 weights); everything therefore agrees to 1 ulp (relative
-/// 2.3e-16 → asserted 1e-15) and evaluates identically to 1e-12.
+/// serde_json writes the shortest representation that reads back to the same f64 and (with the workspace's
+/// `float_roundtrip` feature) parses it back exactly, so the round trip is lossless: equal CMPs and DMPs,
+/// bit-identical rollouts.
 #[test]
 fn serialization_round_trip() {
     let cmp = cmp_with_torques(&[0.5, 2.0]);
@@ -181,35 +181,18 @@ fn serialization_round_trip() {
     assert_eq!(value["format_version"], FORMAT_VERSION);
     assert_eq!(value["torques"][1]["kappa"], 2.0);
     let back = Cmp::from_json(&json).unwrap();
+    assert_eq!(back, cmp);
     assert_eq!(back.kappas(), cmp.kappas());
-    let close = |a: &Dmp, b: &Dmp| {
-        let same = |x: &[f64], y: &[f64]| {
-            x.len() == y.len() && x.iter().zip(y).all(|(p, q)| (p - q).abs() <= 1e-15 * p.abs().max(q.abs()))
-        };
-        assert_eq!((a.dof(), a.n_basis()), (b.dof(), b.n_basis()));
-        assert!(same(a.start(), b.start()) && same(a.goal(), b.goal()));
-        assert!(same(a.start_velocity(), b.start_velocity()));
-        assert!(same(a.weights().as_slice(), b.weights().as_slice()));
-        assert!(
-            same(a.basis().centres(), b.basis().centres()) && same(a.basis().widths(), b.basis().widths())
-        );
-        assert_eq!((a.duration(), a.alpha_z(), a.beta_z()), (b.duration(), b.alpha_z(), b.beta_z()));
-    };
-    close(cmp.kinematic(), back.kinematic());
-    for ((ka, a), (kb, b)) in cmp.torques().zip(back.torques()) {
-        assert_eq!(ka, kb);
-        close(a, b);
-    }
     let (a, b) = (cmp.rollout(2.0, 2e-3).unwrap(), back.rollout(2.0, 2e-3).unwrap());
-    assert!(common::max_abs_diff(&a.torques, &b.torques) < 1e-12);
-    assert!(common::max_abs_diff(&a.kinematic.positions, &b.kinematic.positions) < 1e-12);
+    assert_eq!(a.torques, b.torques);
+    assert_eq!(a.kinematic.positions, b.kinematic.positions);
     // A second round trip is a fixed point: the text is identical.
-    assert_eq!(back.to_json().unwrap(), Cmp::from_json(&back.to_json().unwrap()).unwrap().to_json().unwrap());
+    assert_eq!(back.to_json().unwrap(), json);
     // Through serde directly, e.g. embedded in another message.
     let via_serde: Cmp = serde_json::from_str(&serde_json::to_string(&cmp).unwrap()).unwrap();
-    assert_eq!(via_serde, back);
+    assert_eq!(via_serde, cmp);
     let dmp = cmp.kinematic();
-    close(&Dmp::from_json(&dmp.to_json().unwrap()).unwrap(), dmp);
+    assert_eq!(&Dmp::from_json(&dmp.to_json().unwrap()).unwrap(), dmp);
 }
 
 /// A newer format_version is rejected with a clear error before anything else is read; inconsistent data

@@ -2,13 +2,17 @@
 //!
 //! Solves `(ΦᵀΦ + λI) W = Φᵀ F` where row `k` of `Φ` is `x_k ψ_i(x_k) / Σ_j ψ_j(x_k)` and column `j` of `F`
 //! holds the targets of DoF `j`. `ΦᵀΦ` does not depend on the DoF, so it is built once, Cholesky-factored
-//! once (nalgebra, `N³/6` multiply-adds) and solved for all DoF columns at once.
+//! once and solved for all DoF columns at once.
 //!
-//! Each sample activates a band of ~9 neighbouring basis functions, so both products are accumulated from
-//! per-sample outer products over fixed-width blocks (16 Gram columns, 8 DoF), which the compiler
-//! vectorises. Wider bands or more than 8 DoF take a general path: `Φ` by columns (each basis function is
-//! active on one contiguous run of samples, the phase decreasing monotonically) and every entry as a dot
-//! product of two column segments over their overlap.
+//! Each sample activates a band of ~11 neighbouring basis functions, so `ΦᵀΦ` is a symmetric band matrix:
+//! entry `(a, b)` is non-zero only if some sample activates both, i.e. `|a − b| < w` for the widest
+//! per-sample band `w`. The fast path (w ≤ 16, ≤ 8 DoF) stores only its upper band (`W` = 12 or 16
+//! diagonals), accumulates it and `Φᵀ F` from per-sample outer products over fixed-width blocks (which the
+//! compiler vectorises), and factors it with a band Cholesky `UᵀU` (no fill-in outside the band:
+//! `N W²/2` instead of `N³/6` multiply-adds) solved for all DoF in fixed 8-wide lanes. Wider bands or more
+//! than 8 DoF take a general path: `Φ` by columns (each basis function is active on one contiguous run of
+//! samples, the phase decreasing monotonically), every entry as a dot product of two column segments over
+//! their overlap, and a dense nalgebra Cholesky.
 
 use nalgebra::DMatrix;
 
@@ -32,12 +36,15 @@ pub(crate) fn fit(
     }
     let n = design.phases.len();
     let widest = (0..n).map(|k| design.row(k).1.len()).max().unwrap_or(0);
-    let (g, b) = if widest <= BLOCK && dof <= LANES {
-        accumulate_blocks(n_basis, design, targets, dof)
-    } else {
-        accumulate_columns(n_basis, design, targets, dof)
-    };
-    let mut g = g;
+    if dof <= LANES {
+        if widest <= 12 {
+            return banded::<12>(n_basis, design, targets, dof, lambda);
+        }
+        if widest <= 16 {
+            return banded::<16>(n_basis, design, targets, dof, lambda);
+        }
+    }
+    let (mut g, b) = accumulate_columns(n_basis, design, targets, dof);
     for a in 0..n_basis {
         g[(a, a)] += lambda;
     }
@@ -55,51 +62,153 @@ pub(crate) fn fit(
     Ok(out)
 }
 
-/// Gram-matrix columns updated per active function in the fixed-width path (wider bands use columns).
-const BLOCK: usize = 16;
 /// DoF handled by the fixed-width path.
 const LANES: usize = 8;
 
-/// `ΦᵀΦ` and `Φᵀ F` from per-sample outer products over fixed-width blocks (bands ≤ BLOCK, DoF ≤ LANES):
-/// every update is a constant-length loop the compiler vectorises. The Gram rows are padded by BLOCK
-/// columns so a block starting at any column fits; the padding only ever receives zeros.
-fn accumulate_blocks(
+/// The upper band of `ΦᵀΦ` (`gram[i * W + d] = G(i, i + d)`, `d < W`; rows padded by `W` so a block
+/// starting at any row fits, the padding only ever receives zeros) and `Φᵀ F` in 8 lanes
+/// (`rhs[i * LANES + j]`). Requires bands ≤ `W` and DoF ≤ `LANES`.
+struct BandedNormal<const W: usize> {
+    gram: Vec<f64>,
+    rhs: Vec<f64>,
+}
+
+/// Accumulates `ΦᵀΦ` (upper band) and `Φᵀ F` from per-sample outer products: for each active function `a`
+/// of a sample, `G(lo + a, lo + a + d) += φ_a φ_{a+d}` for `d < W` (φ zero-padded), a constant-length loop.
+fn accumulate_banded<const W: usize>(
     n_basis: usize,
     design: &Design,
     targets: &[f64],
     dof: usize,
-) -> (DMatrix<f64>, DMatrix<f64>) {
+) -> BandedNormal<W> {
     let n = design.phases.len();
-    let row_len = n_basis + BLOCK;
-    let mut gram = vec![0.0; n_basis * row_len];
+    let mut gram = vec![0.0; (n_basis + W) * W];
     let mut rhs = vec![0.0; n_basis * LANES];
-    for k in 0..n {
+    // Targets per sample in 8 lanes (one contiguous row per sample instead of `dof` strided reads).
+    let mut rows = vec![[0.0f64; LANES]; n];
+    for j in 0..dof {
+        for (row, &t) in rows.iter_mut().zip(&targets[j * n..(j + 1) * n]) {
+            row[j] = t;
+        }
+    }
+    for (k, t) in rows.iter().enumerate() {
         let (lo, row) = design.row(k);
         let x = design.phases[k];
-        let mut phi = [0.0f64; BLOCK];
+        // φ of the band followed by zeros, so `phi[a..a + W]` is always in range.
+        let mut phi = [0.0f64; 32];
         for (p, &r) in phi.iter_mut().zip(row) {
             *p = r * x;
         }
-        let mut t = [0.0f64; LANES];
-        for (j, t) in t.iter_mut().enumerate().take(dof) {
-            *t = targets[j * n + k];
-        }
-        for (a, &pa) in phi.iter().enumerate().take(row.len()) {
-            let i = lo + a;
-            let g: &mut [f64; BLOCK] =
-                (&mut gram[i * row_len + lo..i * row_len + lo + BLOCK]).try_into().expect("padded Gram row");
-            for (g, &pb) in g.iter_mut().zip(&phi) {
-                *g += pa * pb;
+        let gram_rows = &mut gram[lo * W..(lo + row.len()) * W];
+        let rhs_rows = &mut rhs[lo * LANES..(lo + row.len()) * LANES];
+        for (a, (g, r)) in gram_rows.chunks_exact_mut(W).zip(rhs_rows.chunks_exact_mut(LANES)).enumerate() {
+            let pa = phi[a];
+            let g: &mut [f64; W] = g.try_into().expect("W-wide band row");
+            let pb: &[f64; W] = phi[a..a + W].try_into().expect("padded phi");
+            for d in 0..W {
+                g[d] += pa * pb[d];
             }
-            let r: &mut [f64; LANES] = (&mut rhs[i * LANES..(i + 1) * LANES]).try_into().expect("rhs row");
-            for (r, &t) in r.iter_mut().zip(&t) {
-                *r += pa * t;
+            let r: &mut [f64; LANES] = r.try_into().expect("8-lane rhs row");
+            for l in 0..LANES {
+                r[l] += pa * t[l];
             }
         }
     }
-    let g = DMatrix::from_fn(n_basis, n_basis, |i, j| gram[i * row_len + j]);
-    let b = DMatrix::from_fn(n_basis, dof, |i, j| rhs[i * LANES + j]);
-    (g, b)
+    BandedNormal { gram, rhs }
+}
+
+/// Ridge weights via the band Cholesky of `ΦᵀΦ + λI` (see the module doc).
+fn banded<const W: usize>(
+    n_basis: usize,
+    design: &Design,
+    targets: &[f64],
+    dof: usize,
+    lambda: f64,
+) -> Result<Vec<f64>> {
+    let BandedNormal { mut gram, mut rhs } = accumulate_banded::<W>(n_basis, design, targets, dof);
+    for i in 0..n_basis {
+        gram[i * W] += lambda;
+    }
+    band_cholesky::<W>(&mut gram, n_basis).ok_or(PrimitivesError::NotPositiveDefinite { lambda })?;
+    band_solve::<W>(&gram, n_basis, &mut rhs);
+    if rhs.iter().any(|v| !v.is_finite()) {
+        return Err(PrimitivesError::NotPositiveDefinite { lambda });
+    }
+    let mut out = vec![0.0; n_basis * dof];
+    for (o, r) in out.chunks_exact_mut(dof).zip(rhs.chunks_exact(LANES)) {
+        o.copy_from_slice(&r[..dof]);
+    }
+    Ok(out)
+}
+
+/// In-place Cholesky `A = UᵀU` of a symmetric positive definite band matrix given by its upper band
+/// (`a[i * W + d] = A(i, i + d)`); on success `a` holds `U` in the same layout. `None` when a pivot is not
+/// positive (or not finite): the matrix is not numerically positive definite.
+fn band_cholesky<const W: usize>(a: &mut [f64], n: usize) -> Option<()> {
+    for i in 0..n {
+        // U(k, i) for k ∈ [i − W + 1, i): column i of U above the diagonal, at a[k * W + (i − k)].
+        let k0 = i.saturating_sub(W - 1);
+        let mut col = [0.0f64; W];
+        for (c, k) in col.iter_mut().zip(k0..i) {
+            *c = a[k * W + (i - k)];
+        }
+        let m = i - k0;
+        let mut diag = a[i * W];
+        for c in &col[..m] {
+            diag -= c * c;
+        }
+        if !(diag > 0.0 && diag.is_finite()) {
+            return None;
+        }
+        let u_ii = diag.sqrt();
+        a[i * W] = u_ii;
+        let inv = 1.0 / u_ii;
+        for d in 1..W.min(n - i) {
+            let j = i + d;
+            // U(i, j) = (A(i, j) − Σ_k U(k, i) U(k, j)) / U(i, i), k ≥ j − W + 1 (U(k, j) in the band).
+            let mut s = a[i * W + d];
+            for (c, k) in col[..m].iter().zip(k0..i).skip((j + 1).saturating_sub(W).saturating_sub(k0)) {
+                s -= c * a[k * W + (j - k)];
+            }
+            a[i * W + d] = s * inv;
+        }
+    }
+    Some(())
+}
+
+/// Solves `UᵀU X = B` in place for the 8-lane right-hand sides `b[i * LANES + l]` (`U` from
+/// [`band_cholesky`]).
+fn band_solve<const W: usize>(u: &[f64], n: usize, b: &mut [f64]) {
+    // Forward: Uᵀ z = b, z_i = (b_i − Σ_{k<i} U(k, i) z_k) / U(i, i).
+    for i in 0..n {
+        let mut s: [f64; LANES] = b[i * LANES..(i + 1) * LANES].try_into().expect("lanes");
+        for k in i.saturating_sub(W - 1)..i {
+            let c = u[k * W + (i - k)];
+            let z: &[f64; LANES] = b[k * LANES..(k + 1) * LANES].try_into().expect("lanes");
+            for l in 0..LANES {
+                s[l] -= c * z[l];
+            }
+        }
+        let inv = 1.0 / u[i * W];
+        for (b, s) in b[i * LANES..(i + 1) * LANES].iter_mut().zip(s) {
+            *b = s * inv;
+        }
+    }
+    // Back: U x = z, x_i = (z_i − Σ_{j>i} U(i, j) x_j) / U(i, i).
+    for i in (0..n).rev() {
+        let mut s: [f64; LANES] = b[i * LANES..(i + 1) * LANES].try_into().expect("lanes");
+        for d in 1..W.min(n - i) {
+            let c = u[i * W + d];
+            let x: &[f64; LANES] = b[(i + d) * LANES..(i + d + 1) * LANES].try_into().expect("lanes");
+            for l in 0..LANES {
+                s[l] -= c * x[l];
+            }
+        }
+        let inv = 1.0 / u[i * W];
+        for (b, s) in b[i * LANES..(i + 1) * LANES].iter_mut().zip(s) {
+            *b = s * inv;
+        }
+    }
 }
 
 /// `ΦᵀΦ` and `Φᵀ F` as dot products of column segments (any band width and DoF).
@@ -209,19 +318,43 @@ mod tests {
     use super::*;
     use crate::basis::Basis;
 
-    /// The fixed-width and the column paths build the same normal equations (up to summation order).
+    /// The banded and the column paths build the same normal equations (up to summation order), and the
+    /// band Cholesky solves them like nalgebra's dense one.
     #[test]
-    fn block_and_column_accumulation_agree() {
+    fn banded_and_dense_paths_agree() {
         let basis = Basis::new(30, 2.0, 1.0).unwrap();
         let n = 700;
         let phases: Vec<f64> = (0..n).map(|k| (-2.0 * k as f64 / (n - 1) as f64).exp()).collect();
         let design = Design::new(&basis, &phases);
         let dof = 5;
         let targets: Vec<f64> = (0..dof * n).map(|i| ((i * 37) % 101) as f64 - 50.0).collect();
-        let (g1, b1) = accumulate_blocks(30, &design, &targets, dof);
+        const W: usize = 16;
+        let normal = accumulate_banded::<W>(30, &design, &targets, dof);
         let (g2, b2) = accumulate_columns(30, &design, &targets, dof);
+        let g1 = DMatrix::from_fn(30, 30, |i, j| {
+            let (a, b) = (i.min(j), i.max(j));
+            if b - a < W {
+                normal.gram[a * W + (b - a)]
+            } else {
+                0.0
+            }
+        });
+        let b1 = DMatrix::from_fn(30, dof, |i, j| normal.rhs[i * LANES + j]);
         // Entries are sums of ≤ 700 products of magnitude ≤ 50: rounding differences ~1e-12.
-        assert!((g1 - g2).abs().max() < 1e-12);
-        assert!((b1 - b2).abs().max() < 1e-9);
+        assert!((&g1 - &g2).abs().max() < 1e-12);
+        assert!((&b1 - &b2).abs().max() < 1e-9);
+        let lambda = 1e-8;
+        let w = banded::<W>(30, &design, &targets, dof, lambda).unwrap();
+        let mut g = g2.clone();
+        for a in 0..30 {
+            g[(a, a)] += lambda;
+        }
+        let dense = g.cholesky().unwrap().solve(&b2);
+        let scale = dense.abs().max();
+        for i in 0..30 {
+            for j in 0..dof {
+                assert!((w[i * dof + j] - dense[(i, j)]).abs() <= 1e-9 * scale, "({i}, {j})");
+            }
+        }
     }
 }

@@ -1,0 +1,62 @@
+//! Runs one hot path of the benchmarks a fixed number of times, for instruction counting with
+//! `valgrind --tool=callgrind` (see docs/BENCHMARKS.md, "## primitives"):
+//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4 [iterations]`.
+
+use std::hint::black_box;
+
+use primitives::{Dmp, DmpConfig, Integrator, Regression};
+
+const DOF: usize = 7;
+const SAMPLES: usize = 1000;
+const DURATION: f64 = 2.0;
+
+/// The benchmarks' 7-DoF, 2 s reach (minimum-jerk with a bump).
+fn reach(t: f64) -> Vec<f64> {
+    let u = (t / DURATION).clamp(0.0, 1.0);
+    let s = u * u * u * (10.0 - 15.0 * u + 6.0 * u * u);
+    (0..DOF)
+        .map(|j| {
+            let sign = if j % 2 == 0 { 1.0 } else { -1.0 };
+            -0.3 + 0.1 * j as f64
+                + (0.2 + 0.15 * j as f64) * s
+                + sign * 0.1 * (2.0 * std::f64::consts::PI * s).sin()
+        })
+        .collect()
+}
+
+fn main() {
+    let mut args = std::env::args().skip(1);
+    let what = args.next().unwrap_or_else(|| "fit".into());
+    let iterations: usize = args.next().map(|s| s.parse().expect("iterations")).unwrap_or(10);
+    let times: Vec<f64> = (0..SAMPLES).map(|k| DURATION * k as f64 / (SAMPLES - 1) as f64).collect();
+    let samples: Vec<Vec<f64>> = times.iter().map(|&t| reach(t)).collect();
+    let config = DmpConfig::default();
+    let (dmp, report) = Dmp::fit(&times, &samples, &config, Regression::default()).expect("fit");
+    let dt = DURATION / 1000.0;
+    let mut check = 0.0;
+    for _ in 0..iterations {
+        check += match what.as_str() {
+            "fit" => Dmp::fit(black_box(&times), black_box(&samples), &config, Regression::default())
+                .expect("fit")
+                .1
+                .worst_rmse(),
+            "lwr" => Dmp::fit(black_box(&times), black_box(&samples), &config, Regression::Lwr)
+                .expect("fit")
+                .1
+                .worst_rmse(),
+            "rollout" => black_box(&dmp).rollout(1.0, dt).expect("rollout").positions[(500, 3)],
+            "euler" => {
+                black_box(&dmp)
+                    .rollout_with(1.0, dt, DURATION, Integrator::SemiImplicitEuler)
+                    .expect("rollout")
+                    .positions[(500, 3)]
+            }
+            "rk4" => {
+                black_box(&dmp).rollout_with(1.0, dt, DURATION, Integrator::Rk4).expect("rollout").positions
+                    [(500, 3)]
+            }
+            other => panic!("unknown workload {other}: fit, lwr, rollout, euler or rk4"),
+        };
+    }
+    println!("{what} x{iterations}: check {check:.17e}, fit rmse {:.3e}", report.worst_rmse());
+}
