@@ -1,0 +1,294 @@
+//! One run: bring the arm to the movement's start, execute the reference with a controller once per
+//! control period, measure tracking (eq. 20) and keep every sample for the recording — all through the
+//! robot keys (`protocol::robot_client::RobotClient`), identical in lockstep and real time.
+//!
+//! The loop allocates nothing per period: sample buffers are reserved for the whole run up front, and
+//! nothing is written to disk until the run has ended.
+
+use std::time::Duration;
+
+use protocol::msg::robot::{ClockMode, RobotCommand, RobotMode};
+use protocol::robot_client::RobotClient;
+use serde::{Deserialize, Serialize};
+
+use crate::controller::{ControllerKind, Gains};
+use crate::reference::{fill_impedance, MinimumJerk, Reference};
+use crate::tracking::{TrackingStats, TrackingSummary};
+
+/// How a run is carried out.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(default)]
+pub struct RunOptions {
+    pub gains: Gains,
+    /// Simulation: teleport to the start instead of moving there (deterministic starts).
+    pub reset_to_start: bool,
+    /// Peak joint speed of the move to the start [rad/s].
+    pub approach_speed: f64,
+    /// Time to hold still at the start before the movement begins [s].
+    pub settle: f64,
+    /// Keep commanding the goal this long after the movement's duration [s] (not in the statistics).
+    pub hold_after: f64,
+    /// Abort when any joint is further than this from its setpoint [rad].
+    pub error_bound: f64,
+    /// Abort when no state arrives for this long [s].
+    pub state_timeout: f64,
+}
+
+impl Default for RunOptions {
+    fn default() -> Self {
+        Self {
+            gains: Gains::default(),
+            reset_to_start: false,
+            approach_speed: 0.5,
+            settle: 0.3,
+            hold_after: 0.0,
+            // 0.3 rad: an order of magnitude above the worst C_low error of the paper (Table I, 112e-5
+            // rad² mean → ~0.03 rad), so only a real fault trips it.
+            error_bound: 0.3,
+            state_timeout: 1.0,
+        }
+    }
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "status", content = "reason", rename_all = "snake_case")]
+pub enum Outcome {
+    Completed,
+    Aborted(String),
+}
+
+/// Every control period of the movement: flat row-major arrays, one row per period.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunSamples {
+    pub dof: usize,
+    /// Time since the movement started [s].
+    pub time: Vec<f64>,
+    pub q_desired: Vec<f64>,
+    pub q: Vec<f64>,
+    /// The torque the robot's impedance law commanded (what the torque learner learns, eq. 13) [N·m].
+    pub tau_commanded: Vec<f64>,
+    /// The feed-forward torque sent [N·m].
+    pub tau_ff: Vec<f64>,
+    /// e(t) of eq. 20 [rad²].
+    pub tracking_error: Vec<f64>,
+}
+
+impl RunSamples {
+    fn with_capacity(dof: usize, rows: usize) -> Self {
+        Self {
+            dof,
+            time: Vec::with_capacity(rows),
+            q_desired: Vec::with_capacity(rows * dof),
+            q: Vec::with_capacity(rows * dof),
+            tau_commanded: Vec::with_capacity(rows * dof),
+            tau_ff: Vec::with_capacity(rows * dof),
+            tracking_error: Vec::with_capacity(rows),
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.time.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.time.is_empty()
+    }
+    /// Row `k` of a flat per-joint array.
+    pub fn row<'a>(&self, field: &'a [f64], k: usize) -> &'a [f64] {
+        &field[k * self.dof..(k + 1) * self.dof]
+    }
+}
+
+/// What a run produced.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunResult {
+    pub controller: ControllerKind,
+    pub time_scale: f64,
+    pub outcome: Outcome,
+    pub tracking: TrackingSummary,
+    pub samples: RunSamples,
+}
+
+/// Why a run could not even start.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("the robot has {robot} joints, the movement {movement}")]
+    Dof { robot: usize, movement: usize },
+    #[error("gains: {0}")]
+    Gains(#[from] crate::controller::GainsError),
+    #[error("robot: {0}")]
+    Robot(String),
+    #[error("the start configuration {start:?} is outside joint {joint}'s limits [{lower}, {upper}]")]
+    StartOutsideLimits { start: Vec<f64>, joint: usize, lower: f64, upper: f64 },
+}
+
+/// Drives the robot one period at a time (lockstep: answers every state; real time: the newest).
+struct Driver<'c> {
+    client: &'c mut RobotClient,
+    lockstep: bool,
+    timeout: Duration,
+}
+
+impl Driver<'_> {
+    /// The next state to answer, and how many periods passed since `prev_seq`.
+    fn next(&mut self, prev_seq: u64) -> Result<u64, String> {
+        let got = if self.lockstep {
+            self.client.state_at_least(prev_seq + 1, self.timeout)
+        } else {
+            let r = self.client.next_state(self.timeout).map(|s| s.is_some());
+            while self.client.queued_states() > 0 {
+                let _ = self.client.next_state(Duration::ZERO);
+            }
+            r.map(|ok| ok.then(|| self.client.state()))
+        };
+        match got {
+            Ok(Some(s)) => Ok(s.seq.saturating_sub(prev_seq).max(1)),
+            Ok(None) => Err(format!("the robot sent no state for {:?} (gone?)", self.timeout)),
+            Err(e) => Err(format!("robot state: {e}")),
+        }
+    }
+
+    fn send(&mut self, cmd: &RobotCommand) -> Result<(), String> {
+        self.client.send(cmd).map_err(|e| format!("sending a command: {e}"))
+    }
+}
+
+fn robot_err(e: impl std::fmt::Display) -> RunError {
+    RunError::Robot(e.to_string())
+}
+
+/// Execute `reference` with `controller`; the arm is left in hold at the end (or where it aborted).
+pub fn execute(
+    client: &mut RobotClient,
+    reference: &mut Reference,
+    controller: ControllerKind,
+    options: &RunOptions,
+) -> Result<RunResult, RunError> {
+    let info = client.info().clone();
+    let dof = info.dof();
+    if reference.dof() != dof {
+        return Err(RunError::Dof { robot: dof, movement: reference.dof() });
+    }
+    options.gains.validate(dof)?;
+    let start = reference.start().to_vec();
+    for (j, (q, l)) in start.iter().zip(&info.limits).enumerate() {
+        if !(l.lower..=l.upper).contains(q) {
+            return Err(RunError::StartOutsideLimits {
+                start: start.clone(),
+                joint: j,
+                lower: l.lower,
+                upper: l.upper,
+            });
+        }
+    }
+    let period = info.period;
+    let mut d = Driver {
+        client,
+        lockstep: info.clock == ClockMode::Lockstep,
+        timeout: Duration::from_secs_f64(options.state_timeout),
+    };
+    let mut cmd = RobotCommand::default();
+    let zeros = vec![0.0; dof];
+
+    // 1. To the start: teleport (simulation, on request) or a smooth minimum-jerk move at C_high gains.
+    if options.reset_to_start && info.simulated {
+        d.client.reset(&start).map_err(robot_err)?;
+    }
+    d.client.set_mode(RobotMode::Impedance).map_err(robot_err)?;
+    let here =
+        d.client.fresh_state(d.timeout).map_err(robot_err)?.ok_or_else(|| robot_err("no state"))?.clone();
+    let approach = MinimumJerk::new(&here.q, &start, options.approach_speed, 0.5);
+    let mut q_d = vec![0.0; dof];
+    let mut seq = here.seq;
+    let mut t = 0.0;
+    while t < approach.duration() + options.settle {
+        approach.position_into(t, &mut q_d);
+        fill_impedance(seq, &q_d, &zeros, &options.gains, ControllerKind::High, &mut cmd);
+        d.send(&cmd).map_err(RunError::Robot)?;
+        let steps = d.next(seq).map_err(RunError::Robot)?;
+        seq = d.client.state().seq;
+        t += steps as f64 * period;
+    }
+
+    // 2. The movement.
+    let duration = reference.duration();
+    let rows = ((duration + options.hold_after) / period).ceil() as usize + 2;
+    let mut samples = RunSamples::with_capacity(dof, rows);
+    let mut stats = TrackingStats::new(dof);
+    let mut outcome = Outcome::Completed;
+    let mut steps = 0u64;
+    loop {
+        let s = d.client.state();
+        let t = reference.time();
+        if t > duration + options.hold_after + 1e-9 {
+            break;
+        }
+        if t <= duration + 1e-9 {
+            let e = stats.push(&s.q, reference.q_desired());
+            samples.time.push(t);
+            samples.q_desired.extend_from_slice(reference.q_desired());
+            samples.q.extend_from_slice(&s.q);
+            samples.tau_commanded.extend_from_slice(&s.tau_commanded);
+            samples.tau_ff.extend_from_slice(if controller.uses_feedforward() {
+                reference.feedforward_torque()
+            } else {
+                &zeros
+            });
+            samples.tracking_error.push(e);
+        }
+        if let Some(reason) = fault(s, reference.q_desired(), options.error_bound, steps) {
+            outcome = Outcome::Aborted(reason);
+            break;
+        }
+        reference.fill_command(s.seq, &options.gains, controller, &mut cmd);
+        let prev = s.seq;
+        if let Err(e) = d.send(&cmd) {
+            outcome = Outcome::Aborted(e);
+            break;
+        }
+        match d.next(prev) {
+            Ok(n) => {
+                steps += n;
+                if let Err(e) = reference.advance(n as f64 * period) {
+                    outcome = Outcome::Aborted(format!("reference: {e}"));
+                    break;
+                }
+            }
+            Err(e) => {
+                outcome = Outcome::Aborted(e);
+                break;
+            }
+        }
+    }
+    let _ = d.client.set_mode(RobotMode::Hold);
+    Ok(RunResult {
+        controller,
+        time_scale: reference.time_scale(),
+        outcome,
+        tracking: stats.summary(),
+        samples,
+    })
+}
+
+/// A reason to stop the run now, if any: a limit hit, the arm left the robot's modes we command, or the
+/// tracking error passed the bound.
+fn fault(s: &protocol::msg::robot::RobotState, q_desired: &[f64], bound: f64, steps: u64) -> Option<String> {
+    if let Some(j) = s.limit_flags.iter().position(|&f| f != 0) {
+        return Some(format!("joint {j} hit a limit (flags {:#x}) at state {}", s.limit_flags[j], s.seq));
+    }
+    if steps > 0 && s.mode != RobotMode::Impedance {
+        return Some(format!(
+            "the robot left impedance mode ({}, hold reason {:?})",
+            s.mode.as_str(),
+            s.hold_reason
+        ));
+    }
+    for (j, (q, d)) in s.q.iter().zip(q_desired).enumerate() {
+        if (q - d).abs() > bound {
+            return Some(format!(
+                "joint {j} is {:.3} rad from its setpoint (bound {bound} rad)",
+                (q - d).abs()
+            ));
+        }
+    }
+    None
+}
