@@ -329,7 +329,8 @@ fn check_impedance(d: &mut Driver, info: &protocol::msg::robot::RobotInfo) -> Ch
             "joint {j} stepped {step:+.3} rad: still {err:.4} rad away after 1 s at K = 1000"
         ));
     }
-    if s.q_desired[j] != target[j] {
+    // A real bridge may carry setpoints as float32 (FRI does): 1e-6 rad is ~10 float32 ulps at π.
+    if (s.q_desired[j] - target[j]).abs() > 1e-6 {
         return Err(format!("state q_desired[{j}] = {} but the command sent {}", s.q_desired[j], target[j]));
     }
     Ok(format!("joint {j} stepped {step:+.3} rad, within {err:.2e} rad after 1 s at K = 1000 N·m/rad"))
@@ -355,7 +356,7 @@ fn check_torque(d: &mut Driver, info: &protocol::msg::robot::RobotInfo) -> Check
     if moved * tau[j] <= 0.0 {
         return Err(format!("{:+.2} N·m on joint {j} for 0.2 s moved it {moved:+.2e} rad", tau[j]));
     }
-    if (commanded - tau[j]).abs() > 1e-9 {
+    if (commanded - tau[j]).abs() > 1e-6 {
         return Err(format!("state tau_commanded[{j}] = {commanded}, command was {}", tau[j]));
     }
     Ok(format!("{:+.2} N·m on joint {j} for 0.2 s moved it {moved:+.2e} rad", tau[j]))

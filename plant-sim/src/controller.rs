@@ -31,7 +31,7 @@ use crate::model::RobotModel;
 /// What the law tracks, per joint (see the module table).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControlTarget {
-    /// Setpoint q_d [rad].
+    /// Setpoint q_d \[rad\].
     pub q_desired: Vec<f64>,
     /// Stiffness K [N·m/rad].
     pub stiffness: Vec<f64>,
@@ -108,7 +108,7 @@ impl Controller {
         self.gravity_compensation
     }
 
-    /// One evaluation of the law at the measured `q` [rad], `qd` [rad/s]. Allocation-free.
+    /// One evaluation of the law at the measured `q` \[rad\], `qd` [rad/s]. Allocation-free.
     pub fn compute(&mut self, target: &ControlTarget, q: &[f64], qd: &[f64], out: &mut ControllerOutput) {
         let n = self.model.dof();
         let needs_mass = (0..n).any(|j| target.stiffness[j] > 0.0 && target.damping_ratio[j] > 0.0);

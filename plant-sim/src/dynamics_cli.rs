@@ -2,8 +2,8 @@
 //! other tools (Pinocchio, MuJoCo) or using it from scripts.
 //!
 //! Each input line is a JSON object `{"q": [...], "qd": [...], "tau": [...]}` (forward dynamics) or
-//! `{"q": [...], "qd": [...], "qdd": [...]}` (inverse dynamics), one entry per joint. Each produces one output
-//! line with the input's 1-based `line`, `qdd` (for `tau`) or `tau` (for `qdd`), and always `gravity`
+//! `{"q": [...], "qd": [...], "qdd": [...]}` (inverse dynamics), one entry per joint. Each produces one
+//! output line with the input's 1-based `line`, `qdd` (for `tau`) or `tau` (for `qdd`), and always `gravity`
 //! (g(q)), `mass_matrix` (M(q) + A, a list of rows) and `flange_position` (base frame, m):
 //!
 //! ```text
@@ -27,6 +27,8 @@ use crate::model::settings::defaults;
 use crate::model::{ModelSettings, RobotModel};
 
 /// Flags of `plant-sim dynamics`.
+// Units in brackets are for --help, not rustdoc links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Args, Clone, Debug, PartialEq)]
 pub struct DynamicsArgs {
     /// URDF of the robot (a serial chain of revolute joints)

@@ -10,7 +10,8 @@
 //!   [`Plant::step`];
 //! - [`dynamics_cli`]: `plant-sim dynamics`, the model's dynamics over JSON lines;
 //! - [`clock`] and [`node`]: the zenoh wiring — lockstep and real-time clocks, watchdog, the robot keys;
-//! - [`conformance`]: `plant-sim conformance`, a check of any robot endpoint on the bus.
+//! - [`conformance`]: `plant-sim conformance`, a check of any robot endpoint on the bus;
+//! - [`human`]: the simulated human demonstrator (`plant-sim human`) and the teaching scenarios.
 
 pub mod clock;
 pub mod conformance;
@@ -18,6 +19,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod dynamics_cli;
 pub mod error;
+pub mod human;
 pub mod model;
 pub mod node;
 pub mod plant;

@@ -23,11 +23,44 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Serve the simulated robot on the robot keys (reach/robot/{robot}/...) until Ctrl-C.
-    Run(RunArgs),
+    Run(Box<RunArgs>),
     /// Read JSON lines {q, qd, tau | qdd} on stdin, write forward or inverse dynamics as JSON lines.
     Dynamics(DynamicsArgs),
     /// Exercise any robot on the bus (simulated or real) and report what it honours; exit 1 on a failure.
     Conformance(ConformanceArgs),
+    /// The simulated human demonstrator: serve reach/sim/{robot}/human/** until Ctrl-C (or `generate` a
+    /// scenario library).
+    Human(HumanArgs),
+}
+
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+struct HumanArgs {
+    #[command(subcommand)]
+    action: Option<HumanAction>,
+    #[command(flatten)]
+    zenoh: CommonArgs,
+    /// Seed of the human's imprecision (tremor, pace, via points) when a request gives none.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Scenario used when a guide request names none.
+    #[arg(long, default_value = "scenarios/default.toml", value_name = "FILE.toml")]
+    scenario: std::path::PathBuf,
+    /// How long a guide waits for the robot to answer its info query [s].
+    #[arg(long, default_value_t = 10.0, value_name = "S")]
+    connect_timeout: f64,
+}
+
+#[derive(Subcommand)]
+enum HumanAction {
+    /// Print a scenario of N reaching movements sharing corridors (TOML) on stdout.
+    Generate {
+        /// Number of movements.
+        #[arg(long)]
+        movements: usize,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
 }
 
 #[derive(clap::Args)]
@@ -66,7 +99,10 @@ struct ConformanceArgs {
 }
 
 fn positive_ms(name: &str, ms: f64) -> anyhow::Result<Duration> {
-    anyhow::ensure!(ms.is_finite() && ms > 0.0, "--{name} must be a positive number of milliseconds, got {ms}");
+    anyhow::ensure!(
+        ms.is_finite() && ms > 0.0,
+        "--{name} must be a positive number of milliseconds, got {ms}"
+    );
     Ok(Duration::from_secs_f64(ms / 1e3))
 }
 
@@ -108,10 +144,38 @@ async fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Human(args) => match args.action {
+            Some(HumanAction::Generate { movements, seed }) => {
+                let model = plant_sim::RobotModel::lwr4plus();
+                let scenario = plant_sim::human::scenario::generate(movements, seed, model.limits())?;
+                print!("{}", scenario.to_toml());
+                Ok(())
+            }
+            None => {
+                anyhow::ensure!(
+                    args.connect_timeout.is_finite() && args.connect_timeout > 0.0,
+                    "--connect-timeout must be a positive number of seconds, got {}",
+                    args.connect_timeout
+                );
+                let keys = args.zenoh.keys()?;
+                let session = protocol::session::open(&args.zenoh).await?;
+                let options = plant_sim::human::node::HumanOptions {
+                    seed: args.seed,
+                    scenario: args.scenario,
+                    connect_timeout: Duration::from_secs_f64(args.connect_timeout),
+                };
+                let ctrl_c = async {
+                    let _ = tokio::signal::ctrl_c().await;
+                    tracing::info!("Ctrl-C: stopping");
+                };
+                plant_sim::human::node::serve(session, keys, options, ctrl_c).await
+            }
+        },
         Command::Conformance(args) => {
             let keys = args.zenoh.keys()?;
             let session = protocol::session::open(&args.zenoh).await?;
-            let options = ConformanceOptions { connect_timeout: Duration::from_secs_f64(args.timeout), start: None };
+            let options =
+                ConformanceOptions { connect_timeout: Duration::from_secs_f64(args.timeout), start: None };
             let report = tokio::task::spawn_blocking(move || conformance::run(&session, &keys, &options))
                 .await
                 .context("conformance thread")?

@@ -11,8 +11,8 @@
 //!    `(M(q) + A + δ·diag(b(q̇))) q̈ = τ_motor + τ_ext − C(q, q̇) − g(q) − f(q̇)`,
 //!    `q̇⁺ = q̇ + δ q̈`, `q⁺ = q + δ q̇⁺`,
 //!
-//!    where `f(q̇) = b_v q̇ + F_c tanh(q̇/v_s)` and `b(q̇) = ∂f/∂q̇ = b_v + (F_c/v_s)(1 − tanh²(q̇/v_s))` is its
-//!    linearisation (one Newton step of backward Euler on the friction). Explicit friction would be
+//!    where `f(q̇) = b_v q̇ + F_c tanh(q̇/v_s)` and `b(q̇) = ∂f/∂q̇ = b_v + (F_c/v_s)(1 − tanh²(q̇/v_s))`
+//!    is its linearisation (one Newton step of backward Euler on the friction). Explicit friction would be
 //!    unstable: on A4 (joint index 4, F_c = 0.4 N·m) the Coulomb slope at rest is F_c/v_s = 40 N·m·s/rad,
 //!    against M₄₄ + A ≈ 0.0077 + 0.01 ≈ 0.018 kg·m² that gives `h·b/M ≈ 2.2 > 2` at 1 kHz. The
 //!    diagonal term enters the articulated-body algorithm exactly like armature. The controller's damping
@@ -147,7 +147,7 @@ impl Plant {
     pub fn dof(&self) -> usize {
         self.model.dof()
     }
-    /// Control period [s].
+    /// Control period \[s\].
     pub fn period(&self) -> f64 {
         self.settings.period
     }
@@ -155,7 +155,7 @@ impl Plant {
     pub fn seq(&self) -> u64 {
         self.seq
     }
-    /// Plant time [s] = seq × period.
+    /// Plant time \[s\] = seq × period.
     pub fn time(&self) -> f64 {
         self.seq as f64 * self.settings.period
     }
@@ -182,7 +182,7 @@ impl Plant {
     pub fn limits(&self) -> &[JointLimits] {
         self.model.limits()
     }
-    /// True joint positions [rad] (without measurement noise).
+    /// True joint positions \[rad\] (without measurement noise).
     pub fn q(&self) -> &[f64] {
         &self.q
     }
@@ -190,7 +190,7 @@ impl Plant {
     pub fn qd(&self) -> &[f64] {
         &self.qd
     }
-    /// Measured joint positions [rad]: what the state reports and the controller uses.
+    /// Measured joint positions \[rad\]: what the state reports and the controller uses.
     pub fn q_measured(&self) -> &[f64] {
         &self.q_measured
     }
@@ -374,7 +374,7 @@ impl Plant {
         Ok(())
     }
 
-    /// Simulation only: teleports the arm to `q` [rad] with velocity `qd` [rad/s] (default at rest),
+    /// Simulation only: teleports the arm to `q` \[rad\] with velocity `qd` [rad/s] (default at rest),
     /// validated against the limits; clears the disturbance; enters hold at `q`, reason `Requested`.
     pub fn reset(&mut self, q: &[f64], qd: Option<&[f64]>) -> Result<(), CommandError> {
         let n = self.dof();
@@ -420,9 +420,9 @@ impl Plant {
         let dt = self.settings.period / f64::from(substeps);
         for _ in 0..substeps {
             for j in 0..n {
-                let v = self.qd[j];
-                self.drive[j] = self.output.tau_motor[j] + self.tau_external[j] - self.friction.torque(j, v);
-                self.extra_inertia[j] = dt * self.friction.slope(j, v);
+                let (friction, slope) = self.friction.torque_and_slope(j, self.qd[j]);
+                self.drive[j] = self.output.tau_motor[j] + self.tau_external[j] - friction;
+                self.extra_inertia[j] = dt * slope;
             }
             dynamics::aba_with_extra_inertia(
                 &self.model,
@@ -432,9 +432,7 @@ impl Plant {
                 &self.drive,
                 &self.extra_inertia,
             );
-            let limits = self.model.limits();
-            for j in 0..n {
-                let l = &limits[j];
+            for (j, l) in self.model.limits().iter().enumerate() {
                 let mut v = self.qd[j] + dt * self.data.qdd[j];
                 if v.abs() > l.velocity {
                     v = v.clamp(-l.velocity, l.velocity);
@@ -523,13 +521,13 @@ impl Plant {
         }
     }
 
-    /// Mechanical energy of the true arm [J]: kinetic (rotors included) + potential.
+    /// Mechanical energy of the true arm \[J\]: kinetic (rotors included) + potential.
     pub fn energy(&self) -> f64 {
         dynamics::kinetic_energy(&self.model, &self.q, &self.qd)
             + dynamics::potential_energy(&self.model, &self.q)
     }
 
-    /// Flange position of the true arm in the base frame [m].
+    /// Flange position of the true arm in the base frame \[m\].
     pub fn flange_position(&self) -> [f64; 3] {
         dynamics::flange_position(&self.model, &self.q).into()
     }

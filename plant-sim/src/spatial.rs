@@ -3,7 +3,7 @@
 //! Conventions (Featherstone, *Rigid Body Dynamics Algorithms*, angular part first):
 //! - a **motion** (twist, spatial acceleration) is `(ω, v)`: angular velocity [rad/s] and the linear velocity
 //!   [m/s] of the body point that coincides with the frame origin, both in the frame's coordinates;
-//! - a **force** (wrench) is `(n, f)`: moment about the frame origin [N·m] and force [N];
+//! - a **force** (wrench) is `(n, f)`: moment about the frame origin [N·m] and force \[N\];
 //! - a frame `i` sits in its parent `λ` with rotation `E` (columns: the axes of `i` in `λ` coordinates) and
 //!   origin `p` (in `λ` coordinates). A motion goes from parent to child as
 //!   `ω_i = Eᵀ ω_λ`, `v_i = Eᵀ (v_λ + ω_λ × p)`; a force goes from child to parent as
@@ -19,7 +19,7 @@ pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
 }
 
-/// Rotation about the unit axis `axis` by `angle` [rad] (Rodrigues):
+/// Rotation about the unit axis `axis` by `angle` \[rad\] (Rodrigues):
 /// `R = cos θ · 1 + (1 − cos θ) · a aᵀ + sin θ · skew(a)`.
 #[inline]
 pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
@@ -39,7 +39,7 @@ pub fn axis_angle(axis: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
     )
 }
 
-/// URDF `rpy`: fixed-axis roll, pitch, yaw [rad], `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
+/// URDF `rpy`: fixed-axis roll, pitch, yaw \[rad\], `R = Rz(yaw) · Ry(pitch) · Rx(roll)`.
 pub fn rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
     let (sr, cr) = roll.sin_cos();
     let (sp, cp) = pitch.sin_cos();
@@ -102,7 +102,7 @@ pub fn force_to_parent(
     (rotation * n + translation.cross(&f_parent), f_parent)
 }
 
-/// The inertia of a rigid body about a frame's origin, in that frame's coordinates: mass `m` [kg], first
+/// The inertia of a rigid body about a frame's origin, in that frame's coordinates: mass `m` \[kg\], first
 /// moment `h = m c` [kg·m] (c: centre of mass) and rotational inertia about the origin
 /// `I_o = I_c + m (|c|² 1 − c cᵀ)` [kg·m²]. As a 6×6 spatial inertia it maps a motion to a momentum:
 /// `I · (ω, v) = (I_o ω + h × v, m v − h × ω)`.
@@ -125,19 +125,19 @@ impl RigidInertia {
         Self { mass: 0.0, first_moment: Vector3::zeros(), rotational: Matrix3::zeros() }
     }
 
-    /// From mass [kg], centre of mass `com` [m] and the rotational inertia about the centre of mass
+    /// From mass \[kg\], centre of mass `com` \[m\] and the rotational inertia about the centre of mass
     /// `inertia_at_com` [kg·m²], all in the frame's coordinates (parallel-axis theorem).
     pub fn from_com(mass: f64, com: &Vector3<f64>, inertia_at_com: &Matrix3<f64>) -> Self {
         let parallel = (Matrix3::identity() * com.norm_squared() - com * com.transpose()) * mass;
         Self { mass, first_moment: com * mass, rotational: inertia_at_com + parallel }
     }
 
-    /// A point mass [kg] at `at` [m].
+    /// A point mass \[kg\] at `at` \[m\].
     pub fn point_mass(mass: f64, at: &Vector3<f64>) -> Self {
         Self::from_com(mass, at, &Matrix3::zeros())
     }
 
-    /// Centre of mass [m], `None` for a massless body.
+    /// Centre of mass \[m\], `None` for a massless body.
     pub fn com(&self) -> Option<Vector3<f64>> {
         (self.mass > 0.0).then(|| self.first_moment / self.mass)
     }
@@ -175,14 +175,16 @@ impl RigidInertia {
     /// `I_o' = E I_o Eᵀ − (skew(E h) skew(p) + skew(p) skew(E h)) − m skew(p)²`.
     pub fn to_parent(&self, rotation: &Matrix3<f64>, translation: &Vector3<f64>) -> Self {
         let h = rotation * self.first_moment;
-        let hx = skew(&h);
-        let px = skew(translation);
+        let p = translation;
+        // skew(a) skew(b) = b aᵀ − (a·b) 1, so
+        // skew(h) skew(p) + skew(p) skew(h) + m skew(p)² = p hᵀ + h pᵀ − 2 (h·p) 1 + m (p pᵀ − |p|² 1).
+        let hp = h * p.transpose();
+        let correction = hp + hp.transpose() + p * p.transpose() * self.mass
+            - Matrix3::identity() * (2.0 * h.dot(p) + self.mass * p.norm_squared());
         Self {
             mass: self.mass,
-            first_moment: h + translation * self.mass,
-            rotational: rotation * self.rotational * rotation.transpose()
-                - (hx * px + px * hx)
-                - px * px * self.mass,
+            first_moment: h + p * self.mass,
+            rotational: rotation * self.rotational * rotation.transpose() - correction,
         }
     }
 

@@ -6,9 +6,12 @@
 //! the kinetic energy from finite-difference velocities of forward kinematics, and derivatives of M by
 //! finite differences.
 
-mod common;
+// Joint-indexed loops read like the maths here.
+#![allow(clippy::needless_range_loop)]
 
-use common::{twisty, Lcg, TWISTY_URDF};
+mod models;
+
+use models::{twisty, Lcg, TWISTY_URDF};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use plant_sim::dynamics::{self, DynamicsData};
 use plant_sim::model::{urdf, RobotModel};

@@ -9,6 +9,9 @@
 //! 1e-15·s. Measured: the worst element of every quantity agrees to ≤ 2e-15 relative (see the test
 //! output), six orders below the bound.
 
+// Joint-indexed loops read like the maths here.
+#![allow(clippy::needless_range_loop)]
+
 use std::io::Cursor;
 
 use plant_sim::dynamics::{self, DynamicsData};

@@ -1,6 +1,9 @@
 //! Every way a URDF can be unusable gives an error that names the element at fault and says what is
 //! expected.
 
+// Joint-indexed loops read like the maths here.
+#![allow(clippy::needless_range_loop)]
+
 use plant_sim::model::RobotModel;
 
 /// A valid two-joint robot; each test breaks one thing in it.

@@ -11,7 +11,7 @@ use super::kinematics::joint_rotation;
 use crate::model::RobotModel;
 use crate::spatial::motion_to_child;
 
-/// Kinetic energy [J] at `(q, q̇)`, rotor (armature) energy included.
+/// Kinetic energy \[J\] at `(q, q̇)`, rotor (armature) energy included.
 pub fn kinetic_energy(model: &RobotModel, q: &[f64], qd: &[f64]) -> f64 {
     check_len("q", q, model.dof());
     check_len("qd", qd, model.dof());
@@ -29,7 +29,7 @@ pub fn kinetic_energy(model: &RobotModel, q: &[f64], qd: &[f64]) -> f64 {
     energy
 }
 
-/// Potential energy [J] in the gravity field, zero for all mass at the base frame's origin.
+/// Potential energy \[J\] in the gravity field, zero for all mass at the base frame's origin.
 pub fn potential_energy(model: &RobotModel, q: &[f64]) -> f64 {
     check_len("q", q, model.dof());
     let mut rotation = Matrix3::identity();

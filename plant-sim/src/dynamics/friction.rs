@@ -34,7 +34,17 @@ impl Friction {
     /// `∂f_j/∂q̇ = b_j + (F_c,j / v_s) (1 − tanh²(q̇ / v_s))` [N·m·s/rad].
     #[inline]
     pub fn slope(&self, joint: usize, qd: f64) -> f64 {
+        self.torque_and_slope(joint, qd).1
+    }
+
+    /// [`Friction::torque`] and [`Friction::slope`] with one tanh.
+    #[inline]
+    pub fn torque_and_slope(&self, joint: usize, qd: f64) -> (f64, f64) {
+        let (b, fc) = (self.viscous[joint], self.coulomb[joint]);
+        if fc == 0.0 {
+            return (b * qd, b);
+        }
         let t = (qd / self.velocity_scale).tanh();
-        self.viscous[joint] + self.coulomb[joint] / self.velocity_scale * (1.0 - t * t)
+        (b * qd + fc * t, b + fc / self.velocity_scale * (1.0 - t * t))
     }
 }

@@ -8,11 +8,26 @@ use super::{check_len, DynamicsData};
 use crate::model::{Joint, RobotModel};
 use crate::spatial::axis_angle;
 
-/// Rotation of joint `joint`'s frame in the previous body's frame at angle `q` [rad]:
+/// Rotation of joint `joint`'s frame in the previous body's frame at angle `q` \[rad\]:
 /// `E = origin.rotation · Rot(axis, q)`; the translation is `origin.translation`, independent of `q`.
 #[inline]
 pub(crate) fn joint_rotation(joint: &Joint, q: f64) -> Matrix3<f64> {
-    joint.origin.rotation * axis_angle(&joint.axis, q)
+    let rotation = match joint.shape.coordinate_axis {
+        Some((axis, sign)) => {
+            let (s, c) = (sign * q).sin_cos();
+            match axis {
+                0 => Matrix3::new(1.0, 0.0, 0.0, 0.0, c, -s, 0.0, s, c),
+                1 => Matrix3::new(c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c),
+                _ => Matrix3::new(c, -s, 0.0, s, c, 0.0, 0.0, 0.0, 1.0),
+            }
+        }
+        None => axis_angle(&joint.axis, q),
+    };
+    if joint.shape.origin_is_identity {
+        rotation
+    } else {
+        joint.origin.rotation * rotation
+    }
 }
 
 /// Fills `data.world_rotation` and `data.world_translation` with every body frame's pose in the base frame.
@@ -29,7 +44,7 @@ pub fn forward_kinematics(model: &RobotModel, data: &mut DynamicsData, q: &[f64]
     }
 }
 
-/// Position of the flange (the last body frame's origin) in the base frame [m]. Needs no scratch.
+/// Position of the flange (the last body frame's origin) in the base frame \[m\]. Needs no scratch.
 pub fn flange_position(model: &RobotModel, q: &[f64]) -> Vector3<f64> {
     check_len("q", q, model.dof());
     let mut rotation = Matrix3::identity();

@@ -3,10 +3,11 @@
 //! [`DynamicsData`], so that the algorithms allocate nothing.
 //!
 //! The equations of motion are eq. 1 of the paper without its ε term:
-//! `(M(q) + A) q̈ + C(q, q̇) + g(q) = τ`, with M the joint-space mass matrix ([`crba`]), A the diagonal
-//! armature (reflected rotor inertia, [`RobotModel::armature`](crate::model::RobotModel::armature)),
-//! C the Coriolis and centrifugal torques and g the gravity torques ([`rnea`]). Forward dynamics is the
-//! articulated-body algorithm ([`aba`]). Friction (the paper's ε) is [`friction`]; the plant adds it.
+//! `(M(q) + A) q̈ + C(q, q̇) + g(q) = τ`, with M the joint-space mass matrix ([`crba`](mod@crba)), A the
+//! diagonal armature (reflected rotor inertia,
+//! [`RobotModel::armature`](crate::model::RobotModel::armature)), C the Coriolis and centrifugal torques
+//! and g the gravity torques ([`rnea`](mod@rnea)). Forward dynamics is the articulated-body algorithm
+//! ([`aba`](mod@aba)). Friction (the paper's ε) is [`friction`]; the plant adds it.
 //!
 //! Units: rad, rad/s, rad/s², N·m, kg·m²; all quantities in f64.
 

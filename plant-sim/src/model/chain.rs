@@ -32,14 +32,36 @@ pub struct Joint {
     /// Pose of the joint frame at `q_i = 0` in the previous body's frame (joint `i − 1`'s frame, or the base
     /// frame for the first joint), fixed joints in between composed in.
     pub origin: Pose,
-    /// Unit rotation axis in the joint frame; the joint turns the body by `q_i` [rad] about it, right-handed.
+    /// Unit rotation axis in the joint frame; the joint turns the body by `q_i` \[rad\] about it,
+    /// right-handed.
     pub axis: Vector3<f64>,
     /// Inertia of the moved body about the joint frame's origin, in the joint frame.
     pub inertia: RigidInertia,
-    /// Position [rad] (continuous: ±`f64::MAX`), velocity [rad/s] and effort [N·m] limits.
+    /// Position \[rad\] (continuous: ±`f64::MAX`), velocity [rad/s] and effort [N·m] limits.
     pub limits: JointLimits,
     /// The URDF links rigidly attached to this body, the joint's child link first.
     pub links: Vec<String>,
+    /// Precomputed shape of the joint rotation (a fast path for axis-aligned axes and identity origins).
+    pub(crate) shape: JointShape,
+}
+
+/// How [`crate::dynamics`] computes a joint's rotation `origin.rotation · Rot(axis, q)` cheaply.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct JointShape {
+    /// `origin.rotation` is exactly the identity.
+    pub origin_is_identity: bool,
+    /// The axis is ±x, ±y or ±z: `(index, sign)`.
+    pub coordinate_axis: Option<(usize, f64)>,
+}
+
+impl JointShape {
+    pub(crate) fn of(origin: &Pose, axis: &Vector3<f64>) -> Self {
+        let coordinate_axis = (0..3).find_map(|k| {
+            let others_zero = (0..3).all(|m| m == k || axis[m] == 0.0);
+            (others_zero && axis[k].abs() == 1.0).then(|| (k, axis[k]))
+        });
+        Self { origin_is_identity: origin.rotation == nalgebra::Matrix3::identity(), coordinate_axis }
+    }
 }
 
 /// Where a URDF link sits: on which body (`None`: the fixed base) and its pose in that body's frame.
@@ -168,10 +190,12 @@ impl RobotModel {
                             line: joint.line,
                         });
                     };
+                    let origin = pose_in_body.compose(&joint.origin);
                     joints.push(Joint {
                         name: joint.name.clone(),
                         continuous: joint.kind == UrdfJointType::Continuous,
-                        origin: pose_in_body.compose(&joint.origin),
+                        shape: JointShape::of(&origin, &joint.axis),
+                        origin,
                         axis: joint.axis,
                         inertia: link_inertia(child_link),
                         limits: JointLimits {
@@ -284,9 +308,9 @@ impl RobotModel {
         Ok(())
     }
 
-    /// Adds a point mass [kg] at `offset` [m] in the last body's frame (the flange frame): a tool.
+    /// Adds a point mass \[kg\] at `offset` \[m\] in the last body's frame (the flange frame): a tool.
     pub fn add_point_mass(&mut self, mass: f64, offset: &Vector3<f64>) -> Result<(), ModelError> {
-        if !(mass.is_finite() && mass >= 0.0) || !offset.iter().all(|x| x.is_finite()) {
+        if !(mass.is_finite() && mass >= 0.0 && offset.iter().all(|x| x.is_finite())) {
             return Err(ModelError::Parameter {
                 what: "tool".into(),
                 message: format!(
@@ -301,7 +325,8 @@ impl RobotModel {
         Ok(())
     }
 
-    /// Multiplies every body's mass and inertia by `scale` (a model of the same shape `scale` times as heavy).
+    /// Multiplies every body's mass and inertia by `scale` (a model of the same shape, `scale` times as
+    /// heavy).
     pub fn scale_inertia(&mut self, scale: f64) -> Result<(), ModelError> {
         if !(scale.is_finite() && scale >= 0.0) {
             return Err(ModelError::Parameter {
@@ -315,7 +340,7 @@ impl RobotModel {
         Ok(())
     }
 
-    /// Total mass of the moving bodies [kg].
+    /// Total mass of the moving bodies \[kg\].
     pub fn moving_mass(&self) -> f64 {
         self.joints.iter().map(|j| j.inertia.mass).sum()
     }

@@ -44,7 +44,7 @@ pub mod defaults {
     pub const TEACH_DAMPING: f64 = 1.0;
     /// The largest stiffness a command may ask for [N·m/rad] (stable at 1 kHz with the default armature).
     pub const MAX_STIFFNESS: f64 = 5000.0;
-    /// Control period [s] (1 kHz, as FRI).
+    /// Control period \[s\] (1 kHz, as FRI).
     pub const PERIOD: f64 = 0.001;
     /// Integrator sub-steps per control period.
     pub const SUBSTEPS: u32 = 1;
@@ -62,9 +62,9 @@ pub struct ModelSettings {
     pub coulomb: Vec<f64>,
     /// v_s of the smooth Coulomb term [rad/s].
     pub coulomb_velocity_scale: f64,
-    /// Tool mass [kg]: a point mass added to the last body.
+    /// Tool mass \[kg\]: a point mass added to the last body.
     pub tool_mass: f64,
-    /// Where the tool's mass sits, in the flange (last body) frame [m].
+    /// Where the tool's mass sits, in the flange (last body) frame \[m\].
     pub tool_offset: [f64; 3],
     /// Gravitational acceleration in the base frame [m/s²].
     pub gravity: [f64; 3],
@@ -129,7 +129,7 @@ pub struct PlantSettings {
     pub gravity_model_mass_scale: f64,
     /// Whether the compensating model includes the tool mass (a real robot knows it only if configured).
     pub gravity_model_knows_tool: bool,
-    /// Standard deviation of the measurement noise on q [rad] (0 = off).
+    /// Standard deviation of the measurement noise on q \[rad\] (0 = off).
     pub noise_q: f64,
     /// Standard deviation of the measurement noise on q̇ [rad/s] (0 = off).
     pub noise_qd: f64,
@@ -143,11 +143,11 @@ pub struct PlantSettings {
     pub teach_damping: Vec<f64>,
     /// Largest stiffness a command may ask for [N·m/rad].
     pub max_stiffness: f64,
-    /// Control period h [s].
+    /// Control period h \[s\].
     pub period: f64,
     /// Integrator sub-steps per period (the controller torque is held over all of them).
     pub substeps: u32,
-    /// Start configuration [rad] (at rest); `None`: all zeros.
+    /// Start configuration \[rad\] (at rest); `None`: all zeros.
     pub initial_q: Option<Vec<f64>>,
 }
 
@@ -325,6 +325,8 @@ fn three(name: &str, v: &[f64]) -> Result<[f64; 3], PlantError> {
 
 /// Command-line flags of the simulated robot (flatten into a clap command with `#[command(flatten)]`).
 /// Lists are comma-separated: one value for every joint, or one per joint.
+// Units in brackets are for --help, not rustdoc links.
+#[allow(rustdoc::broken_intra_doc_links)]
 #[derive(Args, Clone, Debug, PartialEq)]
 pub struct PlantArgs {
     /// URDF of the robot: a serial chain of revolute joints [default: the shipped KUKA LWR 4+]

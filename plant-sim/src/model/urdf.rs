@@ -14,7 +14,7 @@ use roxmltree::{Document, Node};
 use crate::error::ModelError;
 use crate::spatial::rpy;
 
-/// A rigid transform: rotation (columns: the child axes in parent coordinates) and translation [m].
+/// A rigid transform: rotation (columns: the child axes in parent coordinates) and translation \[m\].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pose {
     pub rotation: Matrix3<f64>,
@@ -40,7 +40,7 @@ impl Pose {
     }
 }
 
-/// `<inertial>`: mass [kg] and rotational inertia about the centre of mass [kg·m²], both in the inertial
+/// `<inertial>`: mass \[kg\] and rotational inertia about the centre of mass [kg·m²], both in the inertial
 /// frame `origin` (relative to the link frame).
 #[derive(Clone, Debug, PartialEq)]
 pub struct UrdfInertial {
@@ -73,7 +73,7 @@ impl UrdfJointType {
     }
 }
 
-/// `<limit>`: position limits [rad] (revolute only), effort [N·m], velocity [rad/s].
+/// `<limit>`: position limits \[rad\] (revolute only), effort [N·m], velocity [rad/s].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UrdfLimit {
     pub lower: f64,

@@ -1,0 +1,386 @@
+//! Scenarios: the movements the simulated human demonstrates, as TOML files (`scenarios/default.toml`),
+//! and a generator of N-movement libraries whose movements share corridors (for the scale benchmarks).
+//!
+//! ```toml
+//! name = "default"
+//! [human]                      # optional: the demonstrator's grip and imprecision (defaults below)
+//! via_jitter = 0.02
+//! [[movement]]
+//! name = "reach-a"
+//! points = [[...start...], [...via...], [...goal...]]   # joint space [rad]
+//! durations = [0.9, 0.6, 0.9]                          # s, one per segment
+//! ```
+
+use std::path::Path;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use protocol::msg::robot::JointLimits;
+
+/// A scenario file: the human's parameters and the movements.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    pub name: String,
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    #[serde(default)]
+    pub human: HumanParams,
+    #[serde(rename = "movement")]
+    pub movements: Vec<Movement>,
+}
+
+/// One scripted movement: via points in joint space (the first is the start, the last the goal) and the
+/// nominal duration of each segment between them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Movement {
+    pub name: String,
+    /// Via points [rad], one row per point, one entry per joint.
+    pub points: Vec<Vec<f64>>,
+    /// Nominal segment durations [s], `points.len() - 1` of them.
+    pub durations: Vec<f64>,
+}
+
+impl Movement {
+    pub fn dof(&self) -> usize {
+        self.points.first().map_or(0, Vec::len)
+    }
+    pub fn duration(&self) -> f64 {
+        self.durations.iter().sum()
+    }
+}
+
+/// The simulated demonstrator: a spring-damper grip on the arm (τ_h = K_h (q_path − q) + D_h (q̇_path − q̇))
+/// and the deliberate imprecision of a human. Per-joint values take one value (for every joint) or one per
+/// joint.
+///
+/// Default gains for the LWR 4+ (and why): the arm in teach mode is gravity compensated, so the hand only
+/// has to overcome inertia, the light teach damping (1 N·m·s/rad, `plant-sim` settings) and friction
+/// (Coulomb ≤ 1 N·m). The grip aims at a closed-loop bandwidth of ≈ 2.5 Hz (ω_h ≈ 16 rad/s, well above the
+/// ≈ 0.5 Hz content of a 2-3 s reach) on the proximal joints, with the largest diagonal inertias M_jj of the
+/// workspace (≈ 2.4, 2.4, 0.45, 0.45 kg·m², armature 0.01 included): K_h = M ω_h² ≈ 600, 600, 150, 150
+/// N·m/rad. The wrist (M_jj ≈ 0.01-0.02 kg·m²) needs K_h ≥ 40-80 N·m/rad so that its Coulomb friction
+/// (0.1-0.4 N·m) costs less than 0.005 rad. D_h brings the total damping (D_h + teach damping) to ζ ≈ 0.8.
+/// The torque is applied one control period after the state it answers: ω_h h ≤ 0.07 and D h / M ≤ 0.11
+/// at 1 kHz, comfortably stable. A steady tracking error of a few mrad remains (friction, inertia).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct HumanParams {
+    /// K_h [N·m/rad].
+    pub stiffness: Vec<f64>,
+    /// D_h [N·m·s/rad].
+    pub damping: Vec<f64>,
+    /// The largest torque the hand applies per joint [N·m] (a hand pushes ≈ 50 N at most).
+    pub max_torque: Vec<f64>,
+    /// Amplitude of the physiological (action) tremor torque [N·m]: one sinusoid per joint at a frequency
+    /// drawn in `tremor_hz`, faded in and out with the movement (a relaxed grip at rest does not shake).
+    pub tremor_torque: Vec<f64>,
+    /// Range of the tremor frequency [Hz].
+    pub tremor_hz: [f64; 2],
+    /// Speed variation: the whole movement takes (1 ± v) of its nominal time (uniform), and within it the
+    /// pace varies by ± v (a smooth time warp u(t) = t + a T/(2π) sin(2π t/T), |a| ≤ v).
+    pub speed_variation: f64,
+    /// Each via point after the start is aimed at with an error drawn uniformly in ± via_jitter [rad] per
+    /// joint. This is the bound "within the human's deliberate imprecision" is measured against.
+    pub via_jitter: f64,
+    /// The arm rests this long before the movement starts and after it ends [s] (what trimming removes).
+    pub rest_before: f64,
+    pub rest_after: f64,
+}
+
+impl Default for HumanParams {
+    fn default() -> Self {
+        Self {
+            stiffness: vec![600.0, 600.0, 150.0, 150.0, 80.0, 40.0, 40.0],
+            damping: vec![60.0, 60.0, 12.0, 12.0, 1.0, 0.25, 0.1],
+            max_torque: vec![40.0, 40.0, 20.0, 20.0, 5.0, 5.0, 5.0],
+            tremor_torque: vec![2.0, 2.0, 0.5, 0.5, 0.05, 0.03, 0.03],
+            tremor_hz: [8.0, 12.0],
+            speed_variation: 0.1,
+            via_jitter: 0.02,
+            rest_before: 0.3,
+            rest_after: 0.4,
+        }
+    }
+}
+
+/// [`HumanParams`] with every per-joint vector resolved to one entry per joint.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedHuman {
+    pub stiffness: Vec<f64>,
+    pub damping: Vec<f64>,
+    pub max_torque: Vec<f64>,
+    pub tremor_torque: Vec<f64>,
+    pub tremor_hz: [f64; 2],
+    pub speed_variation: f64,
+    pub via_jitter: f64,
+    pub rest_before: f64,
+    pub rest_after: f64,
+}
+
+/// Why a scenario or a path is unusable.
+#[derive(Debug, thiserror::Error, PartialEq)]
+#[error("{0}")]
+pub struct ScenarioError(pub String);
+
+fn err<T>(msg: impl Into<String>) -> Result<T, ScenarioError> {
+    Err(ScenarioError(msg.into()))
+}
+
+fn per_joint(name: &str, v: &[f64], dof: usize, min: f64) -> Result<Vec<f64>, ScenarioError> {
+    let out = match v.len() {
+        1 => vec![v[0]; dof],
+        n if n == dof => v.to_vec(),
+        n => return err(format!("human.{name} has {n} values; give one value or {dof} (one per joint)")),
+    };
+    if let Some(x) = out.iter().find(|x| !x.is_finite() || **x < min) {
+        return err(format!("human.{name} has {x}; each value must be finite and at least {min}"));
+    }
+    Ok(out)
+}
+
+impl HumanParams {
+    pub fn resolve(&self, dof: usize) -> Result<ResolvedHuman, ScenarioError> {
+        let [lo, hi] = self.tremor_hz;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 < lo && lo <= hi) {
+            return err(format!("human.tremor_hz is [{lo}, {hi}]; give 0 < low <= high, e.g. [8, 12]"));
+        }
+        if !(0.0..0.5).contains(&self.speed_variation) {
+            return err(format!("human.speed_variation is {}; it must be in [0, 0.5)", self.speed_variation));
+        }
+        for (name, v) in [
+            ("via_jitter", self.via_jitter),
+            ("rest_before", self.rest_before),
+            ("rest_after", self.rest_after),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return err(format!("human.{name} is {v}; it must be finite and >= 0"));
+            }
+        }
+        Ok(ResolvedHuman {
+            stiffness: per_joint("stiffness", &self.stiffness, dof, 0.0)?,
+            damping: per_joint("damping", &self.damping, dof, 0.0)?,
+            max_torque: per_joint("max_torque", &self.max_torque, dof, 0.0)?,
+            tremor_torque: per_joint("tremor_torque", &self.tremor_torque, dof, 0.0)?,
+            tremor_hz: self.tremor_hz,
+            speed_variation: self.speed_variation,
+            via_jitter: self.via_jitter,
+            rest_before: self.rest_before,
+            rest_after: self.rest_after,
+        })
+    }
+}
+
+/// Check one movement's shape (and, given limits, that every via point is inside them with `margin`).
+pub fn check_movement(
+    m: &Movement,
+    limits: Option<&[JointLimits]>,
+    margin: f64,
+) -> Result<(), ScenarioError> {
+    let name = &m.name;
+    if m.points.len() < 2 {
+        return err(format!(
+            "movement {name:?} has {} point(s); it needs a start and a goal",
+            m.points.len()
+        ));
+    }
+    let dof = m.dof();
+    if dof == 0 {
+        return err(format!("movement {name:?}: its points are empty"));
+    }
+    if m.durations.len() != m.points.len() - 1 {
+        return err(format!(
+            "movement {name:?} has {} points and {} durations; give one duration per segment ({})",
+            m.points.len(),
+            m.durations.len(),
+            m.points.len() - 1
+        ));
+    }
+    if let Some(d) = m.durations.iter().find(|d| !(d.is_finite() && **d > 0.0)) {
+        return err(format!("movement {name:?} has a segment duration {d}; durations must be > 0 s"));
+    }
+    for (i, p) in m.points.iter().enumerate() {
+        if p.len() != dof {
+            return err(format!("movement {name:?}: point {i} has {} joints, point 0 has {dof}", p.len()));
+        }
+        if let Some(x) = p.iter().find(|x| !x.is_finite()) {
+            return err(format!("movement {name:?}: point {i} has {x}"));
+        }
+        if let Some(limits) = limits {
+            if limits.len() != dof {
+                return err(format!("movement {name:?} has {dof} joints, the robot {}", limits.len()));
+            }
+            for (j, (x, l)) in p.iter().zip(limits).enumerate() {
+                if *x < l.lower + margin || *x > l.upper - margin {
+                    return err(format!(
+                        "movement {name:?}: point {i} joint {j} is {x} rad, outside [{}, {}] (limits with a {margin} rad margin)",
+                        l.lower + margin,
+                        l.upper - margin
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+impl Scenario {
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ScenarioError> {
+        let s: Scenario = toml::from_str(text).map_err(|e| ScenarioError(format!("{origin}: {e}")))?;
+        if s.movements.is_empty() {
+            return err(format!("{origin}: no [[movement]]; a scenario needs at least one"));
+        }
+        let dof = s.movements[0].dof();
+        for (i, m) in s.movements.iter().enumerate() {
+            check_movement(m, None, 0.0).map_err(|e| ScenarioError(format!("{origin}: {e}")))?;
+            if m.dof() != dof {
+                return err(format!(
+                    "{origin}: movement {:?} has {} joints, the first {dof}",
+                    m.name,
+                    m.dof()
+                ));
+            }
+            if s.movements[..i].iter().any(|o| o.name == m.name) {
+                return err(format!("{origin}: two movements are named {:?}", m.name));
+            }
+        }
+        s.human.resolve(dof).map_err(|e| ScenarioError(format!("{origin}: {e}")))?;
+        Ok(s)
+    }
+
+    pub fn load(path: &Path) -> Result<Self, ScenarioError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| ScenarioError(format!("cannot read scenario {}: {e}", path.display())))?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    pub fn movement(&self, name: &str) -> Result<&Movement, ScenarioError> {
+        self.movements.iter().find(|m| m.name == name).ok_or_else(|| {
+            let names: Vec<&str> = self.movements.iter().map(|m| m.name.as_str()).collect();
+            ScenarioError(format!(
+                "scenario {:?} has no movement {name:?} (it has {})",
+                self.name,
+                names.join(", ")
+            ))
+        })
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("scenarios serialise to TOML")
+    }
+}
+
+/// Generate a library of `movements` reaching movements for a robot with `limits`: they are grouped on
+/// ⌈movements / 3⌉ corridors (two via points each, placed at random in the middle of the workspace); each
+/// movement starts and ends at random on either side of its corridor, so movements of one corridor share
+/// their middle section (as the paper's Fig. 4 pair does) and the motion database can switch between them.
+pub fn generate(movements: usize, seed: u64, limits: &[JointLimits]) -> Result<Scenario, ScenarioError> {
+    if movements == 0 {
+        return err("--movements must be at least 1");
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let dof = limits.len();
+    // Keep every point within the middle 60 % of each joint's range.
+    let span: Vec<(f64, f64)> = limits
+        .iter()
+        .map(|l| {
+            let c = 0.5 * (l.lower + l.upper);
+            let h = 0.3 * (l.upper - l.lower);
+            (c - h, c + h)
+        })
+        .collect();
+    let clamp = |j: usize, x: f64| x.clamp(span[j].0, span[j].1);
+    let corridors: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..movements.div_ceil(3))
+        .map(|_| {
+            let c1: Vec<f64> = (0..dof).map(|j| rng.random_range(0.6 * span[j].0..0.6 * span[j].1)).collect();
+            let dir: Vec<f64> = (0..dof).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt().max(1e-9);
+            let dir: Vec<f64> = dir.iter().map(|d| d / norm).collect();
+            let c2: Vec<f64> = (0..dof).map(|j| clamp(j, c1[j] + 0.3 * dir[j])).collect();
+            (c1, c2, dir)
+        })
+        .collect();
+    let ms = (0..movements)
+        .map(|i| {
+            let (c1, c2, dir) = &corridors[i % corridors.len()];
+            let reach = rng.random_range(0.4..0.8);
+            let start: Vec<f64> =
+                (0..dof).map(|j| clamp(j, c1[j] - reach * dir[j] + rng.random_range(-0.25..0.25))).collect();
+            let goal: Vec<f64> =
+                (0..dof).map(|j| clamp(j, c2[j] + reach * dir[j] + rng.random_range(-0.25..0.25))).collect();
+            let round = |v: Vec<f64>| v.into_iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>();
+            Movement {
+                name: format!("reach-{i:03}"),
+                points: vec![round(start), round(c1.clone()), round(c2.clone()), round(goal)],
+                durations: vec![0.9, 0.6, 0.9],
+            }
+        })
+        .collect();
+    Ok(Scenario {
+        name: format!("generated-{movements}-seed-{seed}"),
+        description: format!(
+            "{movements} reaching movements on {} shared corridors (plant-sim human generate --movements {movements} --seed {seed})",
+            corridors.len()
+        ),
+        human: HumanParams::default(),
+        movements: ms,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lwr_limits() -> Vec<JointLimits> {
+        crate::model::RobotModel::lwr4plus().limits().to_vec()
+    }
+
+    #[test]
+    fn the_default_scenario_parses_and_stays_inside_the_limits() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/default.toml");
+        let s = Scenario::load(&path).unwrap();
+        assert_eq!(s.movements.len(), 2);
+        for m in &s.movements {
+            check_movement(m, Some(&lwr_limits()), 0.1).unwrap();
+            assert!((2.0..=3.0).contains(&m.duration()), "{}: {} s", m.name, m.duration());
+        }
+        // The two share their middle section.
+        let (a, b) = (&s.movements[0], &s.movements[1]);
+        assert_eq!(a.points[1..3], b.points[1..3]);
+    }
+
+    #[test]
+    fn generated_libraries_round_trip_and_respect_limits() {
+        let s = generate(10, 3, &lwr_limits()).unwrap();
+        assert_eq!(s.movements.len(), 10);
+        let back = Scenario::parse(&s.to_toml(), "generated").unwrap();
+        assert_eq!(back.movements.len(), 10);
+        for m in &back.movements {
+            check_movement(m, Some(&lwr_limits()), 0.1).unwrap();
+        }
+        // Movements 0 and 4 (10 movements on 4 corridors) share a corridor.
+        assert_eq!(back.movements[0].points[1], back.movements[4].points[1]);
+        assert_eq!(generate(10, 3, &lwr_limits()).unwrap(), s, "seeded");
+    }
+
+    #[test]
+    fn bad_scenarios_are_clear_errors() {
+        let e = Scenario::parse("name = \"x\"\n", "x.toml").unwrap_err();
+        assert!(e.0.contains("movement"), "{e}");
+        let e = Scenario::parse(
+            "name = \"x\"\n[[movement]]\nname = \"a\"\npoints = [[0.0, 0.0], [1.0, 1.0]]\ndurations = [1.0, 2.0]\n",
+            "x.toml",
+        )
+        .unwrap_err();
+        assert!(e.0.contains("one duration per segment"), "{e}");
+        let e = Scenario::parse(
+            "name = \"x\"\n[human]\nstiffness = [1.0, 2.0, 3.0]\n[[movement]]\nname = \"a\"\npoints = [[0.0, 0.0], [1.0, 1.0]]\ndurations = [1.0]\n",
+            "x.toml",
+        )
+        .unwrap_err();
+        assert!(e.0.contains("human.stiffness has 3 values"), "{e}");
+    }
+}

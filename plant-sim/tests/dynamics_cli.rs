@@ -1,0 +1,89 @@
+//! `plant-sim dynamics` on in-memory input: good lines, every kind of bad line, and the flags that add
+//! armature and friction.
+
+// Joint-indexed loops read like the maths here.
+#![allow(clippy::needless_range_loop)]
+
+use std::io::Cursor;
+
+use plant_sim::dynamics_cli::{self, DynamicsArgs};
+use serde_json::Value;
+
+const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/data/lwr4plus.urdf");
+
+fn run(args: &DynamicsArgs, input: &str) -> (usize, Vec<Value>) {
+    let mut out = Vec::new();
+    let bad = dynamics_cli::run(args, Cursor::new(input.to_string()), &mut out).unwrap();
+    let lines = String::from_utf8(out).unwrap().lines().map(|l| serde_json::from_str(l).unwrap()).collect();
+    (bad, lines)
+}
+
+fn numbers(v: &Value) -> Vec<f64> {
+    v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn bad_lines_get_an_error_line_and_processing_continues() {
+    let zeros = "[0,0,0,0,0,0,0]";
+    let input = [
+        format!(r#"{{"q": {zeros}, "qd": {zeros}, "qdd": {zeros}}}"#),
+        "this is not json".to_string(),
+        format!(r#"{{"q": [0,0], "qd": {zeros}, "qdd": {zeros}}}"#),
+        format!(r#"{{"q": {zeros}, "qd": {zeros}, "qdd": {zeros}, "tau": {zeros}}}"#),
+        format!(r#"{{"q": {zeros}, "qd": {zeros}}}"#),
+        String::new(),
+        format!(r#"{{"q": {zeros}, "qd": [0,0,0,0,0,0,1e999], "tau": {zeros}}}"#),
+        format!(r#"{{"q": {zeros}, "qd": {zeros}, "tau": [0,0,0,0,0,0]}}"#),
+        format!(r#"{{"q": {zeros}, "qd": {zeros}, "tau": {zeros}, "extra": 1}}"#),
+        format!(r#"{{"q": {zeros}, "qd": {zeros}, "tau": {zeros}}}"#),
+    ]
+    .join("\n");
+    let (bad, lines) = run(&DynamicsArgs::rigid(URDF), &input);
+    assert_eq!(bad, 7);
+    assert_eq!(lines.len(), 9, "one output per non-blank input line");
+    let error = |i: usize| lines[i]["error"].as_str().unwrap().to_string();
+    assert!(lines[0].get("error").is_none() && lines[0]["line"] == 1);
+    assert!(error(1).starts_with("expected a JSON object"), "{}", error(1));
+    assert_eq!(lines[1]["line"], 2);
+    assert_eq!(error(2), "`q` has 2 entries; the model has 7 joints");
+    assert_eq!(error(3), "give either `tau` (forward dynamics) or `qdd` (inverse dynamics), not both");
+    assert_eq!(error(4), "give `tau` (forward dynamics) or `qdd` (inverse dynamics)");
+    assert_eq!(lines[5]["line"], 7, "line numbers count the blank line");
+    assert!(error(5).starts_with("expected a JSON object"), "1e999 is out of range: {}", error(5));
+    assert_eq!(error(6), "`tau` has 6 entries; the model has 7 joints");
+    assert!(error(7).contains("unknown field `extra`"), "{}", error(7));
+    assert_eq!(lines[8]["line"], 10);
+    assert_eq!(numbers(&lines[8]["flange_position"]), [0.0, 0.0, 1.1785]);
+    assert_eq!(lines[8]["mass_matrix"].as_array().unwrap().len(), 7);
+}
+
+#[test]
+fn armature_and_friction_flags_change_the_dynamics() {
+    let line = r#"{"q": [0.1,0.5,-0.3,-1.2,0.4,0.8,-0.2], "qd": [0.3,-0.2,0.5,0.1,-0.4,0.6,0.2], "qdd": [0,0,0,0,0,0,1]}"#;
+    let rigid = run(&DynamicsArgs::rigid(URDF), line).1.remove(0);
+    let args = DynamicsArgs { armature: Some(vec![0.01]), friction: true, ..DynamicsArgs::rigid(URDF) };
+    let full = run(&args, line).1.remove(0);
+    let (m_rigid, m_full) = (&rigid["mass_matrix"][6][6], &full["mass_matrix"][6][6]);
+    assert!((m_full.as_f64().unwrap() - m_rigid.as_f64().unwrap() - 0.01).abs() < 1e-15);
+    // τ gains armature·q̈ on joint 7 and f(q̇) = b q̇ + F_c tanh(q̇ / 0.01) on every joint
+    let qd = [0.3, -0.2, 0.5, 0.1, -0.4, 0.6, 0.2];
+    let viscous = [0.2, 0.18, 0.1, 0.15, 0.12, 0.1, 0.1];
+    let coulomb = [1.0, 1.0, 1.0, 1.0, 0.4, 0.1, 0.1];
+    let (t_rigid, t_full) = (numbers(&rigid["tau"]), numbers(&full["tau"]));
+    for j in 0..7 {
+        let friction = viscous[j] * qd[j] + coulomb[j] * (qd[j] / 0.01f64).tanh();
+        let armature = if j == 6 { 0.01 } else { 0.0 };
+        assert!((t_full[j] - t_rigid[j] - friction - armature).abs() < 1e-12, "joint {j}");
+    }
+    // only viscous, on joint values given per joint
+    let args = DynamicsArgs { viscous: Some(vec![1.0; 7]), ..DynamicsArgs::rigid(URDF) };
+    let viscous_only = numbers(&run(&args, line).1[0]["tau"]);
+    assert!((viscous_only[0] - t_rigid[0] - 0.3).abs() < 1e-12);
+    // a bad flag is an error of the run, not of a line
+    let args = DynamicsArgs { viscous: Some(vec![1.0; 3]), ..DynamicsArgs::rigid(URDF) };
+    let err = dynamics_cli::run(&args, Cursor::new(line), &mut Vec::new()).unwrap_err().to_string();
+    assert_eq!(err, "viscous friction (--viscous): has 3 entries; expected 1 (applied to every joint) or 7 (one per joint)");
+    let err =
+        dynamics_cli::run(&DynamicsArgs::rigid("/nonexistent.urdf"), Cursor::new(line), &mut Vec::new());
+    assert!(err.unwrap_err().to_string().starts_with("cannot read URDF /nonexistent.urdf"));
+}
