@@ -8,9 +8,10 @@ use protocol::msg::robot::{CommandKind, RobotCommand};
 
 use crate::controller::{ControllerKind, Gains};
 
+// Both variants are boxed whole: the runners hold fixed-size state buffers (~800 bytes).
 enum Source {
-    Cmp(Box<Cmp>, CmpRunner),
-    Kinematic(Box<Dmp>, DmpRunner),
+    Cmp(Box<(Cmp, CmpRunner)>),
+    Kinematic(Box<(Dmp, DmpRunner)>),
 }
 
 /// A movement being executed at time scale κ.
@@ -26,14 +27,14 @@ impl Reference {
     pub fn with_feedforward(cmp: Cmp, kappa: f64) -> Result<Self, primitives::PrimitivesError> {
         let runner = CmpRunner::new(&cmp, kappa)?;
         let zeros = vec![0.0; cmp.dof()];
-        Ok(Self { source: Source::Cmp(Box::new(cmp), runner), kappa, zeros })
+        Ok(Self { source: Source::Cmp(Box::new((cmp, runner))), kappa, zeros })
     }
 
     /// The kinematic DMP alone at κ (τ_ff = 0).
     pub fn kinematic(dmp: Dmp, kappa: f64) -> Result<Self, primitives::PrimitivesError> {
         let runner = DmpRunner::new(&dmp, kappa)?;
         let zeros = vec![0.0; dmp.dof()];
-        Ok(Self { source: Source::Kinematic(Box::new(dmp), runner), kappa, zeros })
+        Ok(Self { source: Source::Kinematic(Box::new((dmp, runner))), kappa, zeros })
     }
 
     /// The reference a controller needs: with τ_ff for C_low + τ_ff, the kinematics alone otherwise.
@@ -58,49 +59,55 @@ impl Reference {
     /// κ τ_dmp: how long the movement lasts at this κ [s].
     pub fn duration(&self) -> f64 {
         match &self.source {
-            Source::Cmp(c, _) => c.duration(self.kappa),
-            Source::Kinematic(d, _) => d.duration() * self.kappa,
+            Source::Cmp(b) => b.0.duration(self.kappa),
+            Source::Kinematic(b) => b.0.duration() * self.kappa,
         }
     }
     /// The movement's first configuration.
     pub fn start(&self) -> &[f64] {
         match &self.source {
-            Source::Cmp(c, _) => c.kinematic().start(),
-            Source::Kinematic(d, _) => d.start(),
+            Source::Cmp(b) => b.0.kinematic().start(),
+            Source::Kinematic(b) => b.0.start(),
         }
     }
     /// Time since the movement started [s].
     pub fn time(&self) -> f64 {
         match &self.source {
-            Source::Cmp(_, r) => r.time(),
-            Source::Kinematic(_, r) => r.time(),
+            Source::Cmp(b) => b.1.time(),
+            Source::Kinematic(b) => b.1.time(),
         }
     }
     pub fn q_desired(&self) -> &[f64] {
         match &self.source {
-            Source::Cmp(_, r) => r.position(),
-            Source::Kinematic(_, r) => r.position(),
+            Source::Cmp(b) => b.1.position(),
+            Source::Kinematic(b) => b.1.position(),
         }
     }
     pub fn qd_desired(&self) -> &[f64] {
         match &self.source {
-            Source::Cmp(_, r) => r.velocity(),
-            Source::Kinematic(_, r) => r.velocity(),
+            Source::Cmp(b) => b.1.velocity(),
+            Source::Kinematic(b) => b.1.velocity(),
         }
     }
     /// τ_ff now (zeros for a kinematic reference).
     pub fn feedforward_torque(&self) -> &[f64] {
         match &self.source {
-            Source::Cmp(_, r) => r.feedforward_torque(),
-            Source::Kinematic(..) => &self.zeros,
+            Source::Cmp(b) => b.1.feedforward_torque(),
+            Source::Kinematic(_) => &self.zeros,
         }
     }
 
     /// Advance by one control period `dt` (allocation-free).
     pub fn advance(&mut self, dt: f64) -> Result<(), primitives::PrimitivesError> {
         match &mut self.source {
-            Source::Cmp(c, r) => r.step(c, dt),
-            Source::Kinematic(d, r) => r.step(d, dt),
+            Source::Cmp(b) => {
+                let (c, r) = &mut **b;
+                r.step(c, dt)
+            }
+            Source::Kinematic(b) => {
+                let (d, r) = &mut **b;
+                r.step(d, dt)
+            }
         }
     }
 

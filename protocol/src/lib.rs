@@ -18,6 +18,7 @@ pub mod error;
 pub mod keys;
 pub mod msg;
 pub mod query;
+pub mod recording;
 pub mod robot_client;
 pub mod session;
 

@@ -1,0 +1,434 @@
+//! MCAP recordings: the one writer every stage that records uses (the teach recorder now, the executor and
+//! `reach record` later), and a reader for importing recordings.
+//!
+//! Every channel carries a schema, so Foxglove, the Python `mcap` package and `mcap-ros2-support` decode
+//! the file with no code of ours:
+//! - CDR channels ([`McapWriter::add_cdr_channel`]): schema name [`CdrMessage::TYPE_NAME`], schema
+//!   encoding `ros2msg`, schema data [`CdrMessage::SCHEMA`], message encoding `cdr`, payloads exactly as
+//!   they travel on zenoh ([`crate::codec`]);
+//! - JSON channels ([`McapWriter::add_json_channel`]): schema encoding `jsonschema`, message encoding
+//!   `json`.
+//!
+//! Times are nanoseconds (`log_time`, `publish_time`), as MCAP wants. Chunks are written uncompressed
+//! (the workspace builds `mcap` without zstd/lz4 to keep C code out of the build); the reader accordingly
+//! refuses compressed chunks with a message that says so.
+
+use std::borrow::Cow;
+use std::collections::{BTreeMap, HashMap};
+use std::fs::File;
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::codec::{decode_cdr, encode_cdr, encode_json, CdrMessage, CdrWriter};
+
+/// Schema encoding of CDR channels (ROS 2 `.msg` text).
+pub const ROS2MSG: &str = "ros2msg";
+/// Message encoding of CDR channels.
+pub const CDR: &str = "cdr";
+/// Schema encoding of JSON channels.
+pub const JSONSCHEMA: &str = "jsonschema";
+/// Message encoding of JSON channels.
+pub const JSON: &str = "json";
+/// The MCAP profile reach writes (CDR channels follow the ROS 2 conventions).
+pub const PROFILE: &str = "ros2";
+
+/// What went wrong writing or reading a recording. It names the file and what would be right.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("cannot {action} {path}: {reason}")]
+    Io { action: &'static str, path: PathBuf, reason: String },
+    #[error("{path} is not a readable MCAP file: {reason}")]
+    Format { path: PathBuf, reason: String },
+    #[error("{path}: no channel with topic {topic:?} (channels: {available})")]
+    NoSuchChannel { path: PathBuf, topic: String, available: String },
+    #[error("{path}: message {index} on {topic:?} does not decode as {type_name}: {reason}")]
+    Decode { path: PathBuf, topic: String, index: usize, type_name: &'static str, reason: String },
+    #[error("recording {path}: {reason}")]
+    Write { path: PathBuf, reason: String },
+}
+
+/// A channel of an open [`McapWriter`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ChannelId(u16);
+
+/// What [`McapWriter::finish`] wrote.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct RecordingSummary {
+    pub path: PathBuf,
+    pub messages: u64,
+    pub channels: usize,
+    pub metadata_records: usize,
+}
+
+/// Writes one MCAP file.
+pub struct McapWriter<W: Write + Seek = BufWriter<File>> {
+    writer: mcap::Writer<W>,
+    path: PathBuf,
+    sequences: HashMap<u16, u32>,
+    cdr: CdrWriter,
+    messages: u64,
+    metadata_records: usize,
+}
+
+impl McapWriter<BufWriter<File>> {
+    /// Create (or truncate) `path`, creating its parent directories.
+    pub fn create(path: &Path) -> Result<Self, RecordingError> {
+        let io = |action, e: std::io::Error| RecordingError::Io {
+            action,
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| io("create the directory of", e))?;
+        }
+        let file = File::create(path).map_err(|e| io("create", e))?;
+        Self::new(BufWriter::new(file), path)
+    }
+}
+
+impl<W: Write + Seek> McapWriter<W> {
+    /// Write MCAP into `sink`; `path` only names it in errors and the summary.
+    pub fn new(sink: W, path: &Path) -> Result<Self, RecordingError> {
+        let options = mcap::WriteOptions::new()
+            .compression(None)
+            .profile(PROFILE)
+            .library(concat!("reach-protocol/", env!("CARGO_PKG_VERSION")));
+        let writer = options.create(sink).map_err(|e| RecordingError::Write {
+            path: path.to_path_buf(),
+            reason: format!("cannot start the file: {e}"),
+        })?;
+        Ok(Self {
+            writer,
+            path: path.to_path_buf(),
+            sequences: HashMap::new(),
+            cdr: CdrWriter::new(),
+            messages: 0,
+            metadata_records: 0,
+        })
+    }
+
+    fn err(&self, what: &str, e: mcap::McapError) -> RecordingError {
+        RecordingError::Write { path: self.path.clone(), reason: format!("{what}: {e}") }
+    }
+
+    fn add_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        schema_encoding: &str,
+        schema: &[u8],
+        message_encoding: &str,
+    ) -> Result<ChannelId, RecordingError> {
+        let schema_id = self
+            .writer
+            .add_schema(schema_name, schema_encoding, schema)
+            .map_err(|e| self.err(&format!("add schema {schema_name}"), e))?;
+        let id = self
+            .writer
+            .add_channel(schema_id, topic, message_encoding, &BTreeMap::new())
+            .map_err(|e| self.err(&format!("add channel {topic}"), e))?;
+        Ok(ChannelId(id))
+    }
+
+    /// A channel of CDR messages of type `M` (schema `M::TYPE_NAME`, `ros2msg`, message encoding `cdr`).
+    pub fn add_cdr_channel<M: CdrMessage>(&mut self, topic: &str) -> Result<ChannelId, RecordingError> {
+        self.add_channel(topic, M::TYPE_NAME, ROS2MSG, M::SCHEMA.as_bytes(), CDR)
+    }
+
+    /// A channel of JSON messages described by `json_schema` (a JSON Schema document) named `schema_name`.
+    pub fn add_json_channel(
+        &mut self,
+        topic: &str,
+        schema_name: &str,
+        json_schema: &serde_json::Value,
+    ) -> Result<ChannelId, RecordingError> {
+        let schema = serde_json::to_vec(json_schema).expect("JSON values serialise");
+        self.add_channel(topic, schema_name, JSONSCHEMA, &schema, JSON)
+    }
+
+    /// Write an already-encoded payload on `channel`; times in ns.
+    pub fn write_raw(
+        &mut self,
+        channel: ChannelId,
+        data: &[u8],
+        log_time_ns: u64,
+        publish_time_ns: u64,
+    ) -> Result<(), RecordingError> {
+        let seq = self.sequences.entry(channel.0).or_insert(0);
+        *seq = seq.wrapping_add(1);
+        let header = mcap::records::MessageHeader {
+            channel_id: channel.0,
+            sequence: *seq,
+            log_time: log_time_ns,
+            publish_time: publish_time_ns,
+        };
+        self.writer.write_to_known_channel(&header, data).map_err(|e| RecordingError::Write {
+            path: self.path.clone(),
+            reason: format!("write message: {e}"),
+        })?;
+        self.messages += 1;
+        Ok(())
+    }
+
+    /// Encode `msg` as CDR and write it on `channel`.
+    pub fn write_cdr<M: CdrMessage>(
+        &mut self,
+        channel: ChannelId,
+        msg: &M,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+    ) -> Result<(), RecordingError> {
+        let mut cdr = std::mem::take(&mut self.cdr);
+        let r = self.write_raw(channel, encode_cdr(msg, &mut cdr), log_time_ns, publish_time_ns);
+        self.cdr = cdr;
+        r
+    }
+
+    /// Write `value` as JSON on `channel`.
+    pub fn write_json<T: Serialize>(
+        &mut self,
+        channel: ChannelId,
+        value: &T,
+        log_time_ns: u64,
+        publish_time_ns: u64,
+    ) -> Result<(), RecordingError> {
+        self.write_raw(channel, &encode_json(value), log_time_ns, publish_time_ns)
+    }
+
+    /// A metadata record: `name` and string key/values.
+    pub fn write_metadata(
+        &mut self,
+        name: &str,
+        entries: BTreeMap<String, String>,
+    ) -> Result<(), RecordingError> {
+        let m = mcap::records::Metadata { name: name.into(), metadata: entries };
+        self.writer.write_metadata(&m).map_err(|e| self.err(&format!("write metadata {name}"), e))?;
+        self.metadata_records += 1;
+        Ok(())
+    }
+
+    /// Write the summary and footer and flush; the file is complete only after this.
+    pub fn finish(mut self) -> Result<RecordingSummary, RecordingError> {
+        let summary = self.writer.finish().map_err(|e| self.err("finish", e))?;
+        let mut sink = self.writer.into_inner();
+        sink.flush().map_err(|e| RecordingError::Io {
+            action: "flush",
+            path: self.path.clone(),
+            reason: e.to_string(),
+        })?;
+        Ok(RecordingSummary {
+            path: self.path,
+            messages: self.messages,
+            channels: summary.channels.len(),
+            metadata_records: self.metadata_records,
+        })
+    }
+}
+
+/// A channel of a recording as the reader sees it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+pub struct ChannelInfo {
+    pub topic: String,
+    pub message_encoding: String,
+    /// Schema name and encoding; `None` for a channel without a schema.
+    pub schema_name: Option<String>,
+    pub schema_encoding: Option<String>,
+    pub messages: usize,
+}
+
+/// One message of a recording.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RecordedMessage {
+    pub log_time_ns: u64,
+    pub publish_time_ns: u64,
+    pub data: Vec<u8>,
+}
+
+/// A metadata record: its name and string key/values.
+pub type MetadataRecord = (String, BTreeMap<String, String>);
+
+/// An MCAP file read into memory, for import and tests (recordings of demonstrations are megabytes).
+pub struct McapFile {
+    path: PathBuf,
+    bytes: Vec<u8>,
+}
+
+impl McapFile {
+    pub fn open(path: &Path) -> Result<Self, RecordingError> {
+        let bytes = std::fs::read(path).map_err(|e| RecordingError::Io {
+            action: "read",
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })?;
+        Self::from_bytes(bytes, path)
+    }
+
+    /// Check the magic and keep `bytes`; `path` names the file in errors.
+    pub fn from_bytes(bytes: Vec<u8>, path: &Path) -> Result<Self, RecordingError> {
+        if bytes.len() < 8 || &bytes[..8] != mcap::MAGIC {
+            return Err(RecordingError::Format {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "it does not start with the MCAP magic bytes 89 4D 43 41 50 30 0D 0A ({} bytes long)",
+                    bytes.len()
+                ),
+            });
+        }
+        Ok(Self { path: path.to_path_buf(), bytes })
+    }
+
+    fn format(&self, e: impl std::fmt::Display) -> RecordingError {
+        let s = e.to_string();
+        let reason = if s.contains("ompression") || s.contains("zstd") || s.contains("lz4") {
+            format!(
+                "{s} (reach reads uncompressed MCAP only: convert with `mcap compress --compression none`)"
+            )
+        } else {
+            s
+        };
+        RecordingError::Format { path: self.path.clone(), reason }
+    }
+
+    fn stream(&self) -> Result<mcap::MessageStream<'_>, RecordingError> {
+        mcap::MessageStream::new(&self.bytes).map_err(|e| self.format(e))
+    }
+
+    /// Every channel with its schema and message count, in topic order.
+    pub fn channels(&self) -> Result<Vec<ChannelInfo>, RecordingError> {
+        let mut by_topic: BTreeMap<String, ChannelInfo> = BTreeMap::new();
+        for m in self.stream()? {
+            let m = m.map_err(|e| self.format(e))?;
+            let c = &m.channel;
+            by_topic
+                .entry(c.topic.clone())
+                .or_insert_with(|| ChannelInfo {
+                    topic: c.topic.clone(),
+                    message_encoding: c.message_encoding.clone(),
+                    schema_name: c.schema.as_ref().map(|s| s.name.clone()),
+                    schema_encoding: c.schema.as_ref().map(|s| s.encoding.clone()),
+                    messages: 0,
+                })
+                .messages += 1;
+        }
+        Ok(by_topic.into_values().collect())
+    }
+
+    /// The messages on `topic`, in file order.
+    pub fn messages(&self, topic: &str) -> Result<Vec<RecordedMessage>, RecordingError> {
+        let mut out = Vec::new();
+        let mut topics = std::collections::BTreeSet::new();
+        for m in self.stream()? {
+            let m = m.map_err(|e| self.format(e))?;
+            if m.channel.topic == topic {
+                out.push(RecordedMessage {
+                    log_time_ns: m.log_time,
+                    publish_time_ns: m.publish_time,
+                    data: m.data.into_owned(),
+                });
+            } else {
+                topics.insert(m.channel.topic.clone());
+            }
+        }
+        if out.is_empty() && !topics.is_empty() {
+            return Err(RecordingError::NoSuchChannel {
+                path: self.path.clone(),
+                topic: topic.into(),
+                available: topics.into_iter().collect::<Vec<_>>().join(", "),
+            });
+        }
+        Ok(out)
+    }
+
+    /// The messages on `topic` decoded as CDR `M`, with their log times [ns].
+    pub fn cdr_messages<M: CdrMessage>(&self, topic: &str) -> Result<Vec<(u64, M)>, RecordingError> {
+        self.messages(topic)?
+            .into_iter()
+            .enumerate()
+            .map(|(index, m)| {
+                decode_cdr::<M>(&m.data).map(|msg| (m.log_time_ns, msg)).map_err(|e| RecordingError::Decode {
+                    path: self.path.clone(),
+                    topic: topic.into(),
+                    index,
+                    type_name: M::TYPE_NAME,
+                    reason: e.to_string(),
+                })
+            })
+            .collect()
+    }
+
+    /// Every metadata record (name, entries), in file order.
+    pub fn metadata(&self) -> Result<Vec<MetadataRecord>, RecordingError> {
+        let mut out = Vec::new();
+        let reader = mcap::read::LinearReader::new(&self.bytes).map_err(|e| self.format(e))?;
+        for r in reader {
+            if let mcap::records::Record::Metadata(m) = r.map_err(|e| self.format(e))? {
+                out.push((m.name, m.metadata));
+            }
+        }
+        Ok(out)
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+    pub fn bytes(&self) -> Cow<'_, [u8]> {
+        Cow::Borrowed(&self.bytes)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::msg::robot::RobotState;
+
+    #[test]
+    fn written_files_read_back_with_schemas_metadata_and_times() {
+        let dir = std::env::temp_dir().join(format!("reach-recording-test-{}", std::process::id()));
+        let path = dir.join("nested/test.mcap");
+        let mut w = McapWriter::create(&path).unwrap();
+        let states = w.add_cdr_channel::<RobotState>("reach/robot/lwr/state").unwrap();
+        let schema = serde_json::json!({"type": "object", "properties": {"name": {"type": "string"}}});
+        let events = w.add_json_channel("reach/teach/lwr/events", "reach/TeachEvent", &schema).unwrap();
+        for k in 0..100u64 {
+            let mut s = RobotState::zeroed(7);
+            s.seq = k;
+            s.time = k as f64 * 1e-3;
+            s.q[2] = k as f64;
+            w.write_cdr(states, &s, k * 1_000_000, k * 1_000_000 + 5).unwrap();
+        }
+        w.write_json(events, &serde_json::json!({"name": "start"}), 0, 0).unwrap();
+        w.write_metadata("demonstration", BTreeMap::from([("name".into(), "reach-1".into())])).unwrap();
+        let summary = w.finish().unwrap();
+        assert_eq!((summary.messages, summary.channels, summary.metadata_records), (101, 2, 1));
+
+        let f = McapFile::open(&path).unwrap();
+        let channels = f.channels().unwrap();
+        assert_eq!(channels.len(), 2);
+        let state = channels.iter().find(|c| c.topic == "reach/robot/lwr/state").unwrap();
+        assert_eq!(state.schema_name.as_deref(), Some(RobotState::TYPE_NAME));
+        assert_eq!(state.schema_encoding.as_deref(), Some(ROS2MSG));
+        assert_eq!((state.message_encoding.as_str(), state.messages), (CDR, 100));
+        let ev = channels.iter().find(|c| c.topic == "reach/teach/lwr/events").unwrap();
+        assert_eq!(ev.schema_encoding.as_deref(), Some(JSONSCHEMA));
+        let decoded = f.cdr_messages::<RobotState>("reach/robot/lwr/state").unwrap();
+        assert_eq!(decoded.len(), 100);
+        assert_eq!((decoded[42].0, decoded[42].1.seq, decoded[42].1.q[2]), (42_000_000, 42, 42.0));
+        let meta = f.metadata().unwrap();
+        assert_eq!(meta, vec![("demonstration".into(), BTreeMap::from([("name".into(), "reach-1".into())]))]);
+        let err = f.messages("nope").unwrap_err().to_string();
+        assert!(
+            err.contains("no channel with topic \"nope\"") && err.contains("reach/robot/lwr/state"),
+            "{err}"
+        );
+        // A file that is not MCAP, and a truncated one, are clear errors.
+        std::fs::write(dir.join("bad.mcap"), b"time,q1\n0,1\n").unwrap();
+        let err = McapFile::open(&dir.join("bad.mcap")).err().unwrap().to_string();
+        assert!(err.contains("MCAP magic"), "{err}");
+        let bytes = std::fs::read(&path).unwrap();
+        let cut = McapFile::from_bytes(bytes[..bytes.len() / 2].to_vec(), Path::new("cut.mcap")).unwrap();
+        assert!(cut.cdr_messages::<RobotState>("reach/robot/lwr/state").is_err());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
