@@ -16,7 +16,7 @@ pub enum ZenohMode {
     Peer,
     /// Talk only through a router given with --connect.
     Client,
-    /// Route for others (what `reach router` runs).
+    /// Route for others (stages on other machines connect to it).
     Router,
 }
 
