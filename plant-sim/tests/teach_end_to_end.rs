@@ -3,6 +3,9 @@
 //! along the scripted movements of `scenarios/default.toml`, the recorder trims, checks, writes MCAP, fits
 //! the DMP and stores the demonstration.
 
+// The teaching world across separate processes (plant, simulated human, recorder, database); it lives with
+// the simulated human so that the recorder needs nothing of the plant, not even in tests.
+#[path = "teaching/mod.rs"]
 mod common;
 
 use std::process::Command;
