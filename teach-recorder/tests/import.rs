@@ -1,7 +1,5 @@
 //! `teach-recorder import` with good and broken CSV and MCAP files (dry runs: check, fit, write the MCAP,
-//! no database). Storing an import is covered by the end-to-end test.
-
-mod common;
+//! no database). Storing an import is covered by plant-sim/tests/teach_end_to_end.rs.
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -26,7 +24,7 @@ fn movement(dt: f64) -> Vec<(f64, [f64; 2])> {
 }
 
 fn import(dir: &Path, args: &[&str]) -> Output {
-    Command::new(common::binary("teach-recorder"))
+    Command::new(env!("CARGO_BIN_EXE_teach-recorder"))
         .arg("import")
         .args(args)
         .args(["--dry-run", "--data-dir"])
