@@ -111,11 +111,7 @@ impl Driver {
                 self.client.state_at_least(seq + 1, self.state_timeout)
             } else {
                 // Answer the newest state: skip any that queued up while we worked.
-                let r = self.client.next_state(self.state_timeout).map(|s| s.is_some());
-                while self.client.queued_states() > 0 {
-                    let _ = self.client.next_state(Duration::ZERO);
-                }
-                r.map(|ok| if ok { Some(self.client.state()) } else { None })
+                self.client.newest_state(self.state_timeout)
             };
             match got {
                 Ok(Some(_)) => {}

@@ -6,7 +6,7 @@
 
 use std::time::{Duration, Instant};
 
-use zenoh::handlers::FifoChannelHandler;
+use zenoh::handlers::RingChannelHandler;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::Sample;
 use zenoh::{Session, Wait};
@@ -22,6 +22,10 @@ use crate::query::{get_json_blocking, QueryError};
 use crate::session::declare_control_publisher;
 
 /// Queue length for incoming states: 2 s at 1 kHz, so a briefly busy client loses nothing in lockstep.
+/// A ring, not a FIFO: a FIFO that is not drained (a client kept idle between jobs) blocks zenoh's
+/// receiving thread, the TCP window closes and the robot's blocking lockstep publisher stalls for
+/// everyone (seen: a stalled plant after ~2 s of states to an idle client). A full ring drops the oldest
+/// state of this client only.
 const STATE_QUEUE: usize = 2048;
 
 /// A connection to one robot.
@@ -29,7 +33,7 @@ pub struct RobotClient {
     session: Session,
     keys: Keys,
     info: RobotInfo,
-    states: Subscriber<FifoChannelHandler<Sample>>,
+    states: Subscriber<RingChannelHandler<Sample>>,
     commands: Publisher<'static>,
     disturbances: Publisher<'static>,
     writer: CdrWriter,
@@ -62,7 +66,7 @@ impl RobotClient {
         let block = info.clock == ClockMode::Lockstep;
         let states = session
             .declare_subscriber(keys.state())
-            .with(zenoh::handlers::FifoChannel::new(STATE_QUEUE))
+            .with(zenoh::handlers::RingChannel::new(STATE_QUEUE))
             .wait()
             .map_err(|e| QueryError::Zenoh(e.to_string()))?;
         let commands =
@@ -139,9 +143,20 @@ impl RobotClient {
         self.next_state(timeout)
     }
 
-    /// States waiting in the queue.
-    pub fn queued_states(&self) -> usize {
-        self.states.len()
+    /// Wait up to `timeout` for a state, then skip to the newest one queued (real time: answer the
+    /// present, not states that queued up while the caller worked). Only the newest is decoded.
+    pub fn newest_state(&mut self, timeout: Duration) -> Result<Option<&RobotState>, ProtocolError> {
+        let mut sample = match self.states.recv_timeout(timeout) {
+            Ok(Some(s)) => s,
+            Ok(None) => return Ok(None),
+            Err(e) => return Err(ProtocolError::Zenoh(e.to_string())),
+        };
+        while let Ok(Some(s)) = self.states.try_recv() {
+            sample = s;
+        }
+        check_cdr_encoding::<RobotState>(sample.encoding())?;
+        decode_cdr_into(&sample.payload().to_bytes(), &mut self.state)?;
+        Ok(Some(&self.state))
     }
 
     /// Send a command (encoded into a reused buffer).

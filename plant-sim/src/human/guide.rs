@@ -161,11 +161,8 @@ pub fn guide(
         state = next.clone();
         if clock == ClockMode::Realtime {
             // Answer the newest state, not a queued one.
-            while client.queued_states() > 0 {
-                match client.next_state(Duration::ZERO) {
-                    Ok(Some(s)) => state = s.clone(),
-                    _ => break,
-                }
+            if let Ok(Some(s)) = client.newest_state(Duration::ZERO) {
+                state = s.clone();
             }
         }
     }

@@ -196,15 +196,12 @@ pub async fn serve(
                     let dof = client.dof();
                     let human = params.resolve(dof).map_err(|e| ErrorReply::new("bad_request", e.0))?;
                     tracing::info!("guiding {:?} (seed {seed})", movement.name);
-                    guide(client, &movement, &human, seed).map_err(|e| {
-                        if matches!(e, GuideError::Unavailable(_)) {
-                            // Reconnect next time: the robot may come back as a new process.
-                            sh.client = None;
-                        }
-                        match e {
-                            GuideError::BadRequest(m) => ErrorReply::new("bad_request", m),
-                            GuideError::Unavailable(m) => ErrorReply::new("unavailable", m),
-                        }
+                    let result = guide(client, &movement, &human, seed);
+                    // Let go of the robot between guidances: an idle subscription would only queue states.
+                    sh.client = None;
+                    result.map_err(|e| match e {
+                        GuideError::BadRequest(m) => ErrorReply::new("bad_request", m),
+                        GuideError::Unavailable(m) => ErrorReply::new("unavailable", m),
                     })
                 })
                 .await
