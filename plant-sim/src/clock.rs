@@ -46,6 +46,58 @@ pub struct PeriodOutcome {
     pub watchdog: bool,
 }
 
+/// Command latencies in 10 µs buckets up to 10 ms (and an exact maximum): recording is allocation-free,
+/// so it can run inside the control loop.
+#[derive(Clone, Debug)]
+pub struct LatencyHistogram {
+    buckets: Box<[u64; LATENCY_BUCKETS]>,
+    count: u64,
+    max: Duration,
+}
+
+const LATENCY_BUCKETS: usize = 1000;
+const LATENCY_BUCKET_US: f64 = 10.0;
+
+impl Default for LatencyHistogram {
+    fn default() -> Self {
+        Self { buckets: Box::new([0; LATENCY_BUCKETS]), count: 0, max: Duration::ZERO }
+    }
+}
+
+impl LatencyHistogram {
+    pub fn record(&mut self, d: Duration) {
+        let b = ((d.as_secs_f64() * 1e6 / LATENCY_BUCKET_US) as usize).min(LATENCY_BUCKETS - 1);
+        self.buckets[b] += 1;
+        self.count += 1;
+        self.max = self.max.max(d);
+    }
+
+    /// p50, p99 (upper edge of their bucket, capped at the maximum) and the maximum; `None` when empty.
+    pub fn summary(&self) -> Option<protocol::msg::robot::LatencySummary> {
+        if self.count == 0 {
+            return None;
+        }
+        let max_us = self.max.as_secs_f64() * 1e6;
+        let quantile = |q: f64| {
+            let rank = (q * self.count as f64).ceil().max(1.0) as u64;
+            let mut seen = 0;
+            for (i, &n) in self.buckets.iter().enumerate() {
+                seen += n;
+                if seen >= rank {
+                    return ((i + 1) as f64 * LATENCY_BUCKET_US).min(max_us);
+                }
+            }
+            max_us
+        };
+        Some(protocol::msg::robot::LatencySummary {
+            count: self.count,
+            p50_us: quantile(0.5),
+            p99_us: quantile(0.99),
+            max_us,
+        })
+    }
+}
+
 /// Real-time command accounting: late and missed commands, and the watchdog.
 #[derive(Clone, Debug)]
 pub struct RealtimeMonitor {
@@ -56,11 +108,24 @@ pub struct RealtimeMonitor {
     last_command: Duration,
     /// A command (current or late) arrived during this period.
     got_command: bool,
+    /// The command answering this period's state arrived during it.
+    got_current: bool,
+    /// Periods closed while a client streamed commands, and those of them without their fresh command.
+    pub periods_streamed: u64,
+    pub periods_stale: u64,
 }
 
 impl RealtimeMonitor {
     pub fn new(watchdog_timeout: Duration) -> Self {
-        Self { watchdog_timeout, active: false, last_command: Duration::ZERO, got_command: false }
+        Self {
+            watchdog_timeout,
+            active: false,
+            last_command: Duration::ZERO,
+            got_command: false,
+            got_current: false,
+            periods_streamed: 0,
+            periods_stale: 0,
+        }
     }
 
     /// A decodable command arrived at robot time `now`. Returns whether it is late (answers an older state).
@@ -68,6 +133,7 @@ impl RealtimeMonitor {
         self.active = true;
         self.last_command = now;
         self.got_command = true;
+        self.got_current |= verdict == SeqVerdict::Current;
         verdict == SeqVerdict::Stale
     }
 
@@ -75,6 +141,7 @@ impl RealtimeMonitor {
     pub fn on_mode_change(&mut self) {
         self.active = false;
         self.got_command = false;
+        self.got_current = false;
     }
 
     /// Close the period ending at robot time `now` in `mode`.
@@ -82,12 +149,15 @@ impl RealtimeMonitor {
         let mut out = PeriodOutcome::default();
         if self.active && mode_is_commanded(mode) {
             out.missed = !self.got_command;
+            self.periods_streamed += 1;
+            self.periods_stale += u64::from(!self.got_current);
             if now.saturating_sub(self.last_command) > self.watchdog_timeout {
                 out.watchdog = true;
                 self.active = false;
             }
         }
         self.got_command = false;
+        self.got_current = false;
         out
     }
 }
@@ -123,6 +193,21 @@ mod tests {
         }
         assert_eq!(fired_at, Some(22), "silent since 1 ms, 20 ms timeout");
         assert_eq!(missed, 20, "periods 3..=22 missed, none after the client is dropped");
+    }
+
+    #[test]
+    fn latency_percentiles_come_from_the_buckets_and_the_maximum_is_exact() {
+        let mut h = LatencyHistogram::default();
+        assert!(h.summary().is_none());
+        for us in 1..=100u64 {
+            h.record(Duration::from_micros(us * 3)); // 3 µs … 300 µs, uniform
+        }
+        h.record(Duration::from_millis(25)); // beyond the last bucket
+        let s = h.summary().unwrap();
+        assert_eq!(s.count, 101);
+        assert_eq!(s.p50_us, 160.0); // the 51st value, 153 µs, lies in the 150-160 µs bucket
+        assert_eq!(s.p99_us, 310.0); // the 100th value, 300 µs, opens the 300-310 µs bucket
+        assert_eq!(s.max_us, 25_000.0);
     }
 
     #[test]

@@ -19,7 +19,7 @@ use protocol::zenoh::pubsub::Publisher;
 use protocol::zenoh::{Session, Wait};
 use protocol::Keys;
 
-use crate::clock::{mode_is_commanded, seq_verdict, RealtimeMonitor, SeqVerdict};
+use crate::clock::{mode_is_commanded, seq_verdict, LatencyHistogram, RealtimeMonitor, SeqVerdict};
 use crate::plant::Plant;
 
 /// How the node runs the plant.
@@ -175,6 +175,9 @@ struct ControlLoop {
     writer: CdrWriter,
     rejections: RateLimited,
     monitor: RealtimeMonitor,
+    /// Real time: when the newest state was published (until a command answers it), and the latencies.
+    published_at: Option<Instant>,
+    latency: LatencyHistogram,
 }
 
 /// What handling one event asks of the loop.
@@ -203,6 +206,8 @@ impl ControlLoop {
             writer: CdrWriter::new(),
             rejections: RateLimited { last: None, suppressed: 0 },
             monitor,
+            published_at: None,
+            latency: LatencyHistogram::default(),
         }
     }
 
@@ -217,6 +222,7 @@ impl ControlLoop {
     fn publish(&mut self) {
         self.plant.state_into(&mut self.state);
         let bytes = encode_cdr(&self.state, &mut self.writer);
+        self.published_at = Some(Instant::now());
         // zenoh takes ownership of each payload: this copy is the one allocation per period.
         if let Err(e) = self.state_pub.put(bytes.to_vec()).wait() {
             tracing::warn!("could not publish state {}: {e}", self.state.seq);
@@ -286,6 +292,11 @@ impl ControlLoop {
                             self.rejections.warn("command rejected", &e);
                         }
                         if self.options.clock == ClockMode::Realtime {
+                            if verdict == SeqVerdict::Current {
+                                if let Some(at) = self.published_at.take() {
+                                    self.latency.record(at.elapsed());
+                                }
+                            }
                             let now = Duration::from_secs_f64(self.plant.time());
                             if self.monitor.on_command(verdict, now) {
                                 self.plant.counters_mut().late += 1;
@@ -329,6 +340,9 @@ impl ControlLoop {
             commands_late: c.late,
             commands_missed: c.missed,
             last_rejection: c.last_rejection.clone(),
+            command_latency: self.latency.summary(),
+            periods_streamed: self.monitor.periods_streamed,
+            periods_stale: self.monitor.periods_stale,
         }
     }
 

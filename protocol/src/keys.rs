@@ -109,6 +109,10 @@ impl Keys {
     pub fn executor(&self, leaf: &str) -> String {
         format!("{}/executor/{}/{leaf}", self.prefix, self.robot)
     }
+    /// `reach/learner/{robot}/{leaf}`: the torque learner's queryables.
+    pub fn learner(&self, leaf: &str) -> String {
+        format!("{}/learner/{}/{leaf}", self.prefix, self.robot)
+    }
     /// `reach/alive/{component}/{instance}`: liveliness token of one process.
     pub fn alive(&self, component: &str, instance: &str) -> String {
         format!("{}/alive/{component}/{instance}", self.prefix)
@@ -140,6 +144,7 @@ mod tests {
         assert_eq!(k.db("cmp/get"), "reach/db/cmp/get");
         assert_eq!(k.planner_plan(), "reach/planner/plan");
         assert_eq!(k.executor("run"), "reach/executor/lwr/run");
+        assert_eq!(k.learner("learn"), "reach/learner/lwr/learn");
         assert_eq!(k.alive("plant-sim", "lwr"), "reach/alive/plant-sim/lwr");
     }
 

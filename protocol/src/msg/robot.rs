@@ -421,6 +421,25 @@ pub struct ModeStatus {
     /// Why the last rejected command was rejected.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub last_rejection: Option<String>,
+    /// Real time: how long after publishing state k the command answering k arrived (the whole loop
+    /// robot → client → robot), over every on-time command since the robot started.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub command_latency: Option<LatencySummary>,
+    /// Real time: periods closed while a client streamed commands, and those without the command
+    /// answering their state (it came late or never): FRI's measure of a client keeping up.
+    #[serde(default)]
+    pub periods_streamed: u64,
+    #[serde(default)]
+    pub periods_stale: u64,
+}
+
+/// Percentiles of a latency distribution [µs] (10 µs resolution up to 10 ms, exact maximum).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LatencySummary {
+    pub count: u64,
+    pub p50_us: f64,
+    pub p99_us: f64,
+    pub max_us: f64,
 }
 
 /// JSON schema names of the robot queryables.
