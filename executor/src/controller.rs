@@ -3,42 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
-/// Which controller a run uses (the labels of Table I).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum ControllerKind {
-    /// High-gain feedback only (eq. 9): used to learn the torques.
-    #[serde(rename = "C_high")]
-    High,
-    /// Low-gain feedback only.
-    #[serde(rename = "C_low")]
-    Low,
-    /// Low-gain feedback plus the learned feed-forward torque (eq. 14).
-    #[serde(rename = "C_low+tau_ff")]
-    LowWithFeedForward,
-}
-
-impl ControllerKind {
-    pub const ALL: [ControllerKind; 3] = [Self::High, Self::Low, Self::LowWithFeedForward];
-
-    /// Table I's label.
-    pub fn label(self) -> &'static str {
-        match self {
-            Self::High => "C_high",
-            Self::Low => "C_low",
-            Self::LowWithFeedForward => "C_low+tau_ff",
-        }
-    }
-
-    /// Parse a Table I label.
-    pub fn from_label(s: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.label() == s)
-    }
-
-    /// Whether the learned τ_ff is fed forward.
-    pub fn uses_feedforward(self) -> bool {
-        self == Self::LowWithFeedForward
-    }
-}
+/// Which controller a run uses (the labels of Table I): the database's type, so runs are stored as run.
+pub use database::store::Controller;
 
 /// Gains of the three controllers. Defaults: C_high K = 1000 N·m/rad per joint (a common LWR setting,
 /// KRL's default axis stiffness), C_low = C_high / 20 as in the paper, normalised damping 0.7 (FRI's usual).
@@ -90,11 +56,11 @@ impl Gains {
     }
 
     /// Stiffness of joint `j` under `kind` [N·m/rad].
-    pub fn stiffness(&self, kind: ControllerKind, j: usize) -> f64 {
+    pub fn stiffness(&self, kind: Controller, j: usize) -> f64 {
         let k = if self.high_stiffness.len() == 1 { self.high_stiffness[0] } else { self.high_stiffness[j] };
         match kind {
-            ControllerKind::High => k,
-            ControllerKind::Low | ControllerKind::LowWithFeedForward => k / self.low_ratio,
+            Controller::High => k,
+            Controller::Low | Controller::LowWithFeedForward => k / self.low_ratio,
         }
     }
 }
@@ -107,15 +73,13 @@ mod tests {
     fn low_gain_is_twenty_times_softer_by_default() {
         let g = Gains::default();
         g.validate(7).unwrap();
-        assert_eq!(g.stiffness(ControllerKind::High, 3), 1000.0);
-        assert_eq!(g.stiffness(ControllerKind::Low, 3), 50.0);
-        assert_eq!(g.stiffness(ControllerKind::LowWithFeedForward, 6), 50.0);
-        assert!(
-            ControllerKind::LowWithFeedForward.uses_feedforward() && !ControllerKind::Low.uses_feedforward()
-        );
-        for k in ControllerKind::ALL {
-            assert_eq!(ControllerKind::from_label(k.label()), Some(k));
-            assert_eq!(serde_json::to_value(k).unwrap(), serde_json::json!(k.label()));
+        assert_eq!(g.stiffness(Controller::High, 3), 1000.0);
+        assert_eq!(g.stiffness(Controller::Low, 3), 50.0);
+        assert_eq!(g.stiffness(Controller::LowWithFeedForward, 6), 50.0);
+        assert!(Controller::LowWithFeedForward.uses_feedforward() && !Controller::Low.uses_feedforward());
+        for k in Controller::ALL {
+            assert_eq!(Controller::parse(k.as_str()), Some(k));
+            assert_eq!(serde_json::to_value(k).unwrap(), serde_json::json!(k.as_str()));
         }
     }
 

@@ -6,7 +6,7 @@
 use primitives::{Cmp, CmpRunner, Dmp, DmpRunner};
 use protocol::msg::robot::{CommandKind, RobotCommand};
 
-use crate::controller::{ControllerKind, Gains};
+use crate::controller::{Controller, Gains};
 
 // Both variants are boxed whole: the runners hold fixed-size state buffers (~800 bytes).
 enum Source {
@@ -41,7 +41,7 @@ impl Reference {
     pub fn for_controller(
         cmp: &Cmp,
         kappa: f64,
-        kind: ControllerKind,
+        kind: Controller,
     ) -> Result<Self, primitives::PrimitivesError> {
         if kind.uses_feedforward() {
             Self::with_feedforward(cmp.clone(), kappa)
@@ -113,7 +113,7 @@ impl Reference {
 
     /// Fill `cmd` with the joint-impedance command of `kind` answering state `seq` (allocation-free once
     /// `cmd`'s vectors have their capacity).
-    pub fn fill_command(&self, seq: u64, gains: &Gains, kind: ControllerKind, cmd: &mut RobotCommand) {
+    pub fn fill_command(&self, seq: u64, gains: &Gains, kind: Controller, cmd: &mut RobotCommand) {
         fill_impedance(seq, self.q_desired(), self.feedforward_torque(), gains, kind, cmd);
     }
 }
@@ -124,7 +124,7 @@ pub fn fill_impedance(
     q_desired: &[f64],
     tau_ff: &[f64],
     gains: &Gains,
-    kind: ControllerKind,
+    kind: Controller,
     cmd: &mut RobotCommand,
 ) {
     let n = q_desired.len();
@@ -197,28 +197,28 @@ mod tests {
         let c = cmp();
         let g = Gains::default();
         let mut cmd = RobotCommand::default();
-        let r = Reference::for_controller(&c, 2.0, ControllerKind::LowWithFeedForward).unwrap();
+        let r = Reference::for_controller(&c, 2.0, Controller::LowWithFeedForward).unwrap();
         assert!((r.duration() - 2.0).abs() < 1e-12);
-        r.fill_command(5, &g, ControllerKind::LowWithFeedForward, &mut cmd);
+        r.fill_command(5, &g, Controller::LowWithFeedForward, &mut cmd);
         assert_eq!(cmd.seq, 5);
         assert_eq!(cmd.stiffness, vec![50.0, 50.0]);
         assert!((cmd.tau_ff[0] - 3.0).abs() < 1e-2, "{:?}", cmd.tau_ff);
-        let r = Reference::for_controller(&c, 2.0, ControllerKind::High).unwrap();
-        r.fill_command(6, &g, ControllerKind::High, &mut cmd);
+        let r = Reference::for_controller(&c, 2.0, Controller::High).unwrap();
+        r.fill_command(6, &g, Controller::High, &mut cmd);
         assert_eq!(cmd.stiffness, vec![1000.0, 1000.0]);
         assert_eq!(cmd.tau_ff, vec![0.0, 0.0]);
     }
 
     #[test]
     fn unlearned_kappa_is_an_error_naming_the_learned_ones() {
-        let e = Reference::for_controller(&cmp(), 3.0, ControllerKind::LowWithFeedForward).err().unwrap();
+        let e = Reference::for_controller(&cmp(), 3.0, Controller::LowWithFeedForward).err().unwrap();
         let msg = e.to_string();
         assert!(msg.contains('3') && msg.contains('1') && msg.contains('2'), "{msg}");
     }
 
     #[test]
     fn stepping_reaches_the_goal_at_the_movements_end() {
-        let mut r = Reference::for_controller(&cmp(), 1.0, ControllerKind::LowWithFeedForward).unwrap();
+        let mut r = Reference::for_controller(&cmp(), 1.0, Controller::LowWithFeedForward).unwrap();
         // At the end of the movement (κ τ) the reference is at the demonstrated goal, within the fit error.
         while r.time() < r.duration() - 1e-9 {
             r.advance(1e-3).unwrap();

@@ -7,16 +7,17 @@
 
 use std::time::Duration;
 
-use protocol::msg::robot::{ClockMode, RobotCommand, RobotMode};
+use protocol::msg::robot::{ClockMode, Disturbance, RobotCommand, RobotMode};
 use protocol::robot_client::RobotClient;
 use serde::{Deserialize, Serialize};
 
-use crate::controller::{ControllerKind, Gains};
+use crate::controller::{Controller, Gains};
+use crate::live::Live;
 use crate::reference::{fill_impedance, MinimumJerk, Reference};
 use crate::tracking::{TrackingStats, TrackingSummary};
 
 /// How a run is carried out.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct RunOptions {
     pub gains: Gains,
@@ -32,6 +33,19 @@ pub struct RunOptions {
     pub error_bound: f64,
     /// Abort when no state arrives for this long [s].
     pub state_timeout: f64,
+    /// A push during the movement (simulation: a disturbance torque pulse), to show compliance.
+    pub push: Option<Push>,
+}
+
+/// A disturbance torque pulse applied `at` seconds into the movement for `duration` seconds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Push {
+    /// Seconds after the movement starts.
+    pub at: f64,
+    /// External joint torques [N·m], one per joint.
+    pub torque: Vec<f64>,
+    /// Seconds of robot time.
+    pub duration: f64,
 }
 
 impl Default for RunOptions {
@@ -42,10 +56,11 @@ impl Default for RunOptions {
             approach_speed: 0.5,
             settle: 0.3,
             hold_after: 0.0,
-            // 0.3 rad: an order of magnitude above the worst C_low error of the paper (Table I, 112e-5
-            // rad² mean → ~0.03 rad), so only a real fault trips it.
-            error_bound: 0.3,
+            // 0.5 rad: C_low alone lags up to 0.30 rad on A1 in the default teaching scenario (measured,
+            // reach-b at κ = 1, 1.6 rad in 2.4 s), so only a real fault (a collision, a runaway) trips it.
+            error_bound: 0.5,
             state_timeout: 1.0,
+            push: None,
         }
     }
 }
@@ -62,6 +77,8 @@ pub enum Outcome {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunSamples {
     pub dof: usize,
+    /// The robot state seq of each row.
+    pub seq: Vec<u64>,
     /// Time since the movement started [s].
     pub time: Vec<f64>,
     pub q_desired: Vec<f64>,
@@ -78,6 +95,7 @@ impl RunSamples {
     fn with_capacity(dof: usize, rows: usize) -> Self {
         Self {
             dof,
+            seq: Vec::with_capacity(rows),
             time: Vec::with_capacity(rows),
             q_desired: Vec::with_capacity(rows * dof),
             q: Vec::with_capacity(rows * dof),
@@ -101,7 +119,7 @@ impl RunSamples {
 /// What a run produced.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunResult {
-    pub controller: ControllerKind,
+    pub controller: Controller,
     pub time_scale: f64,
     pub outcome: Outcome,
     pub tracking: TrackingSummary,
@@ -119,6 +137,8 @@ pub enum RunError {
     Robot(String),
     #[error("the start configuration {start:?} is outside joint {joint}'s limits [{lower}, {upper}]")]
     StartOutsideLimits { start: Vec<f64>, joint: usize, lower: f64, upper: f64 },
+    #[error("bad option: {0}")]
+    Options(String),
 }
 
 /// Drives the robot one period at a time (lockstep: answers every state; real time: the newest).
@@ -134,11 +154,7 @@ impl Driver<'_> {
         let got = if self.lockstep {
             self.client.state_at_least(prev_seq + 1, self.timeout)
         } else {
-            let r = self.client.next_state(self.timeout).map(|s| s.is_some());
-            while self.client.queued_states() > 0 {
-                let _ = self.client.next_state(Duration::ZERO);
-            }
-            r.map(|ok| ok.then(|| self.client.state()))
+            self.client.newest_state(self.timeout)
         };
         match got {
             Ok(Some(s)) => Ok(s.seq.saturating_sub(prev_seq).max(1)),
@@ -160,8 +176,19 @@ fn robot_err(e: impl std::fmt::Display) -> RunError {
 pub fn execute(
     client: &mut RobotClient,
     reference: &mut Reference,
-    controller: ControllerKind,
+    controller: Controller,
     options: &RunOptions,
+) -> Result<RunResult, RunError> {
+    execute_live(client, reference, controller, options, None)
+}
+
+/// [`execute`], showing every period on `live` (and stopping when it is cancelled).
+pub fn execute_live(
+    client: &mut RobotClient,
+    reference: &mut Reference,
+    controller: Controller,
+    options: &RunOptions,
+    live: Option<&Live>,
 ) -> Result<RunResult, RunError> {
     let info = client.info().clone();
     let dof = info.dof();
@@ -169,6 +196,39 @@ pub fn execute(
         return Err(RunError::Dof { robot: dof, movement: reference.dof() });
     }
     options.gains.validate(dof)?;
+    for (what, v) in [
+        ("approach_speed", options.approach_speed),
+        ("error_bound", options.error_bound),
+        ("state_timeout", options.state_timeout),
+    ] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(RunError::Options(format!("{what} = {v} must be a positive number")));
+        }
+    }
+    for (what, v) in [("settle", options.settle), ("hold_after", options.hold_after)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(RunError::Options(format!("{what} = {v} must be ≥ 0 s")));
+        }
+    }
+    let push = match &options.push {
+        Some(p) if p.torque.len() != dof => {
+            return Err(RunError::Options(format!(
+                "push.torque has {} entries, the robot {dof} joints",
+                p.torque.len()
+            )))
+        }
+        Some(p)
+            if !(p.at.is_finite() && p.at >= 0.0 && p.duration.is_finite() && p.duration > 0.0)
+                || p.torque.iter().any(|t| !t.is_finite()) =>
+        {
+            return Err(RunError::Options(format!(
+                "push needs at ≥ 0 s, duration > 0 s and finite torques, got {p:?}"
+            )))
+        }
+        Some(p) => Some(Disturbance { tau: p.torque.clone(), duration: p.duration }),
+        None => None,
+    };
+    let mut pushed = false;
     let start = reference.start().to_vec();
     for (j, (q, l)) in start.iter().zip(&info.limits).enumerate() {
         if !(l.lower..=l.upper).contains(q) {
@@ -202,7 +262,7 @@ pub fn execute(
     let mut t = 0.0;
     while t < approach.duration() + options.settle {
         approach.position_into(t, &mut q_d);
-        fill_impedance(seq, &q_d, &zeros, &options.gains, ControllerKind::High, &mut cmd);
+        fill_impedance(seq, &q_d, &zeros, &options.gains, Controller::High, &mut cmd);
         d.send(&cmd).map_err(RunError::Robot)?;
         let steps = d.next(seq).map_err(RunError::Robot)?;
         seq = d.client.state().seq;
@@ -224,6 +284,7 @@ pub fn execute(
         }
         if t <= duration + 1e-9 {
             let e = stats.push(&s.q, reference.q_desired());
+            samples.seq.push(s.seq);
             samples.time.push(t);
             samples.q_desired.extend_from_slice(reference.q_desired());
             samples.q.extend_from_slice(&s.q);
@@ -234,6 +295,22 @@ pub fn execute(
                 &zeros
             });
             samples.tracking_error.push(e);
+            if let Some(l) = live {
+                l.update(
+                    s.seq,
+                    t,
+                    duration,
+                    reference.q_desired(),
+                    &s.q,
+                    &s.tau_commanded,
+                    samples.row(&samples.tau_ff, samples.len() - 1),
+                    e,
+                );
+            }
+        }
+        if live.is_some_and(Live::cancelled) {
+            outcome = Outcome::Aborted("cancelled on request".into());
+            break;
         }
         if let Some(reason) = fault(s, reference.q_desired(), options.error_bound, steps) {
             outcome = Outcome::Aborted(reason);
@@ -241,6 +318,16 @@ pub fn execute(
         }
         reference.fill_command(s.seq, &options.gains, controller, &mut cmd);
         let prev = s.seq;
+        if let (Some(p), Some(dist), false) = (&options.push, &push, pushed) {
+            if t >= p.at {
+                // Once per run: the only allocation inside the loop (the disturbance message).
+                if let Err(e) = d.client.disturb(dist) {
+                    outcome = Outcome::Aborted(format!("could not push: {e}"));
+                    break;
+                }
+                pushed = true;
+            }
+        }
         if let Err(e) = d.send(&cmd) {
             outcome = Outcome::Aborted(e);
             break;

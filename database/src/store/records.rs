@@ -130,6 +130,9 @@ pub enum Controller {
 }
 
 impl Controller {
+    pub const ALL: [Controller; 3] = [Controller::High, Controller::Low, Controller::LowWithFeedForward];
+
+    /// Table I's label.
     pub fn as_str(self) -> &'static str {
         match self {
             Controller::High => "C_high",
@@ -138,10 +141,14 @@ impl Controller {
         }
     }
 
-    pub(crate) fn parse(s: &str) -> Option<Self> {
-        [Controller::High, Controller::Low, Controller::LowWithFeedForward]
-            .into_iter()
-            .find(|c| c.as_str() == s)
+    /// Parse a Table I label.
+    pub fn parse(s: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.as_str() == s)
+    }
+
+    /// Whether the learned τ_ff is fed forward (eq. 14).
+    pub fn uses_feedforward(self) -> bool {
+        self == Self::LowWithFeedForward
     }
 }
 

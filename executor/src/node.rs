@@ -1,0 +1,474 @@
+//! `executor run`: the executor as a zenoh node serving `reach/executor/{robot}/**` (see [`crate::api`]).
+//!
+//! One run at a time (the executor is the only process that commands the robot). A run is a job: `run`
+//! checks everything that can be checked at once (the CMP exists, κ is learned for C_low + τ_ff, the robot
+//! answers) and replies with the job id; the movement runs on its own thread (the control loop of
+//! [`crate::run`]); `status` reports progress and, once done, Table I's statistics, the database run id
+//! and the recording. A live publisher task shows the newest period at ≤ 100 Hz without ever making the
+//! loop wait (see [`crate::live`]).
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+use database::store::{NewRun, RunOutcome};
+use database::DbClient;
+use primitives::Cmp;
+use protocol::codec::{cdr_encoding, encode_cdr, CdrWriter};
+use protocol::msg::executor::TrackingSample;
+use protocol::msg::ErrorReply;
+use protocol::query::{query_body, reply_error, reply_json, QueryError};
+use protocol::robot_client::RobotClient;
+use protocol::session::declare_alive;
+use protocol::zenoh::query::Query;
+use protocol::zenoh::Session;
+use protocol::Keys;
+
+use crate::api::{leaf, schema, JobStatus, RunJob, RunRequest};
+use crate::live::Live;
+use crate::recording::write_run;
+use crate::reference::Reference;
+use crate::run::{execute_live, Outcome, RunResult};
+
+/// How the executor process runs.
+#[derive(Clone, Debug)]
+pub struct NodeOptions {
+    /// Recordings go to `<data_dir>/runs/`.
+    pub data_dir: PathBuf,
+    /// How long a run request waits for the robot to answer.
+    pub connect_timeout: Duration,
+    /// Rate of the live tracking stream [Hz] (0: off).
+    pub live_rate_hz: f64,
+    /// Finished jobs kept for `status` (oldest dropped first).
+    pub keep_jobs: usize,
+}
+
+impl Default for NodeOptions {
+    fn default() -> Self {
+        Self {
+            data_dir: PathBuf::from("reach-data"),
+            connect_timeout: Duration::from_secs(5),
+            live_rate_hz: 100.0,
+            keep_jobs: 256,
+        }
+    }
+}
+
+struct Entry {
+    job: RunJob,
+    samples: Option<crate::run::RunSamples>,
+    live: Arc<Live>,
+}
+
+struct Executor {
+    session: Session,
+    keys: Keys,
+    options: NodeOptions,
+    db: DbClient,
+    jobs: Mutex<BTreeMap<u64, Entry>>,
+    /// The job commanding the robot now.
+    current: Mutex<Option<u64>>,
+    runtime: tokio::runtime::Handle,
+}
+
+fn unavailable(what: &str, e: impl std::fmt::Display) -> ErrorReply {
+    ErrorReply::new("unavailable", format!("{what}: {e}"))
+}
+
+fn unix_ms() -> i64 {
+    SystemTime::now().duration_since(UNIX_EPOCH).map(|d| d.as_millis() as i64).unwrap_or(0)
+}
+
+impl Executor {
+    fn lock_jobs(&self) -> std::sync::MutexGuard<'_, BTreeMap<u64, Entry>> {
+        self.jobs.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The CMP named `name` from the database, with a helpful error when it is not there.
+    async fn cmp(&self, name: &str) -> Result<Cmp, ErrorReply> {
+        let rec = match self.db.cmp(name).await {
+            Ok(r) => r,
+            Err(QueryError::Remote { reply, .. }) if reply.kind == "unknown_id" => {
+                let known = match self.db.cmps(None).await {
+                    Ok(list) => list.into_iter().map(|c| c.name).collect::<Vec<_>>().join(", "),
+                    Err(_) => "?".into(),
+                };
+                return Err(ErrorReply::new(
+                    "unknown_id",
+                    format!("no CMP named {name:?} in the database (known: [{known}])"),
+                ));
+            }
+            Err(e) => return Err(unavailable("the database does not answer", e)),
+        };
+        Cmp::from_json(&rec.body.to_string())
+            .map_err(|e| ErrorReply::new("internal", format!("the stored CMP {name:?} does not load: {e}")))
+    }
+
+    async fn start(self: &Arc<Self>, req: RunRequest) -> Result<RunJob, ErrorReply> {
+        if req.cmp.is_empty() {
+            return Err(ErrorReply::new(
+                "bad_request",
+                "run needs a body {\"cmp\": \"<name>\", \"controller\": \"C_high\" | \"C_low\" | \"C_low+tau_ff\", \"kappa\": 1}",
+            ));
+        }
+        if !(req.kappa.is_finite() && req.kappa > 0.0) {
+            return Err(ErrorReply::new(
+                "bad_request",
+                format!("kappa = {} must be a positive number", req.kappa),
+            ));
+        }
+        if let Some(j) = *self.current.lock().unwrap_or_else(|p| p.into_inner()) {
+            return Err(ErrorReply::new(
+                "busy",
+                format!(
+                    "job {j} is commanding the robot; wait for it ({}) or cancel it",
+                    self.keys.executor(leaf::STATUS)
+                ),
+            ));
+        }
+        let cmp = self.cmp(&req.cmp).await?;
+        if req.controller.uses_feedforward() && cmp.torque(req.kappa).is_err() {
+            return Err(ErrorReply::new(
+                "not_learned",
+                format!(
+                    "CMP {:?} has no feed-forward torque learned for kappa = {}; learned: {:?} (run the torque learner for it)",
+                    req.cmp,
+                    req.kappa,
+                    cmp.kappas()
+                ),
+            ));
+        }
+        let reference = Reference::for_controller(&cmp, req.kappa, req.controller)
+            .map_err(|e| ErrorReply::new("bad_request", e.to_string()))?;
+        let (session, keys, timeout) =
+            (self.session.clone(), self.keys.clone(), self.options.connect_timeout);
+        let client = tokio::task::spawn_blocking(move || RobotClient::connect(&session, &keys, timeout))
+            .await
+            .map_err(|e| ErrorReply::new("internal", e.to_string()))?
+            .map_err(|e| unavailable("the robot does not answer", e))?;
+        if client.dof() != cmp.dof() {
+            return Err(ErrorReply::new(
+                "bad_request",
+                format!("CMP {:?} has {} joints, the robot {}", req.cmp, cmp.dof(), client.dof()),
+            ));
+        }
+
+        // Claim the robot (re-checked under the lock: two requests may have passed the check above).
+        let id = {
+            let mut current = self.current.lock().unwrap_or_else(|p| p.into_inner());
+            if let Some(j) = *current {
+                return Err(ErrorReply::new("busy", format!("job {j} is commanding the robot")));
+            }
+            let mut jobs = self.lock_jobs();
+            let id = jobs.keys().next_back().map_or(1, |k| k + 1);
+            let job = RunJob {
+                job: id,
+                status: JobStatus::Running,
+                cmp: req.cmp.clone(),
+                controller: req.controller,
+                kappa: req.kappa,
+                duration: reference.duration(),
+                progress: 0.0,
+                outcome: None,
+                tracking: None,
+                run_id: None,
+                recording: None,
+                error: None,
+                samples: None,
+            };
+            jobs.insert(id, Entry { job, samples: None, live: Arc::new(Live::new(id, cmp.dof())) });
+            while jobs.len() > self.options.keep_jobs.max(1) {
+                jobs.pop_first();
+            }
+            *current = Some(id);
+            id
+        };
+        let this = self.clone();
+        let spawned = std::thread::Builder::new()
+            .name(format!("executor-run-{id}"))
+            .spawn(move || this.run_thread(id, req, reference, client));
+        if let Err(e) = spawned {
+            *self.current.lock().unwrap_or_else(|p| p.into_inner()) = None;
+            return Err(ErrorReply::new("internal", format!("cannot start the run thread: {e}")));
+        }
+        Ok(self.snapshot(id, false).expect("the job was just inserted"))
+    }
+
+    /// The control thread of job `id`, then recording and storage.
+    fn run_thread(
+        self: Arc<Self>,
+        id: u64,
+        req: RunRequest,
+        mut reference: Reference,
+        mut client: RobotClient,
+    ) {
+        let live = self.lock_jobs().get(&id).map(|e| e.live.clone()).expect("job exists");
+        let started = unix_ms();
+        let result = execute_live(&mut client, &mut reference, req.controller, &req.options, Some(&live));
+        let finished = unix_ms();
+        let (status, outcome, tracking, samples, mut error, mut recording, mut run_id) = match result {
+            Ok(r) => {
+                let status = match r.outcome {
+                    Outcome::Completed => JobStatus::Completed,
+                    Outcome::Aborted(_) => JobStatus::Aborted,
+                };
+                let mut error = None;
+                let (mut recording, mut run_id) = (None, None);
+                if req.record {
+                    match self.store(id, &req, &r, started, finished) {
+                        Ok((rec, rid)) => {
+                            recording = Some(rec);
+                            run_id = Some(rid);
+                        }
+                        Err(e) => {
+                            tracing::warn!("job {id}: {e}");
+                            error = Some(e);
+                        }
+                    }
+                }
+                let status = if error.is_some() { JobStatus::Failed } else { status };
+                (status, Some(r.outcome), Some(r.tracking), Some(r.samples), error, recording, run_id)
+            }
+            Err(e) => (JobStatus::Failed, None, None, None, Some(e.to_string()), None, None),
+        };
+        match &outcome {
+            Some(Outcome::Aborted(reason)) => tracing::warn!("job {id} aborted: {reason}"),
+            _ if status == JobStatus::Failed => tracing::warn!("job {id} failed: {error:?}"),
+            _ => tracing::info!(
+                "job {id}: {} {} at kappa {} done, sum of means {:.3} (1e-5 rad²)",
+                req.cmp,
+                req.controller.as_str(),
+                req.kappa,
+                tracking.as_ref().map_or(f64::NAN, |t| t.sum_mean)
+            ),
+        }
+        {
+            let mut jobs = self.lock_jobs();
+            if let Some(e) = jobs.get_mut(&id) {
+                e.job.status = status;
+                e.job.progress = samples.as_ref().and_then(|s| s.time.last().copied()).unwrap_or(0.0);
+                e.job.outcome = outcome;
+                e.job.tracking = tracking;
+                e.job.error = error.take();
+                e.job.recording = recording.take();
+                e.job.run_id = run_id.take();
+                e.samples = samples;
+            }
+        }
+        *self.current.lock().unwrap_or_else(|p| p.into_inner()) = None;
+    }
+
+    /// Write the MCAP recording and add the run to the database: (recording path, run id).
+    fn store(
+        &self,
+        id: u64,
+        req: &RunRequest,
+        r: &RunResult,
+        started: i64,
+        finished: i64,
+    ) -> Result<(String, i64), String> {
+        let rel = format!("runs/job-{id}-{started}-{}-k{}.mcap", req.cmp, req.kappa)
+            .replace("C_low+tau_ff", "C_low_tau_ff");
+        let path = self.options.data_dir.join(&rel);
+        let gains = serde_json::to_string(&req.options.gains).unwrap_or_default();
+        write_run(
+            &path,
+            &self.keys.executor(leaf::TRACKING),
+            id,
+            &req.cmp,
+            r,
+            &gains,
+            started.max(0) as u64 * 1_000_000,
+        )
+        .map_err(|e| format!("the run finished but its recording failed: {e}"))?;
+        let run = NewRun {
+            cmp: req.cmp.clone(),
+            controller: req.controller,
+            time_scale: req.kappa,
+            outcome: match &r.outcome {
+                Outcome::Completed => RunOutcome::Completed,
+                Outcome::Aborted(reason) => RunOutcome::Aborted(reason.clone()),
+            },
+            tracking: serde_json::json!({
+                "job": id,
+                "summary": r.tracking,
+                "gains": req.options.gains,
+                "push": req.options.push,
+                "samples": r.samples.len(),
+            }),
+            recording: Some(rel.clone()),
+            started_unix_ms: started,
+            finished_unix_ms: finished,
+        };
+        let rec = self.runtime.block_on(self.db.add_run(&run)).map_err(|e| {
+            format!("the run finished and is recorded in {rel}, but the database did not store it: {e}")
+        })?;
+        Ok((rel, rec.id))
+    }
+
+    fn snapshot(&self, id: u64, with_samples: bool) -> Option<RunJob> {
+        let jobs = self.lock_jobs();
+        let e = jobs.get(&id)?;
+        let mut job = e.job.clone();
+        if job.status == JobStatus::Running {
+            if let Some((s, _)) = e.live.newer_than(0) {
+                job.progress = s.time;
+            }
+        }
+        if with_samples {
+            job.samples = e.samples.clone();
+        }
+        Some(job)
+    }
+
+    fn job_param(&self, query: &Query) -> Result<u64, ErrorReply> {
+        match query.parameters().get("job") {
+            Some(v) => v
+                .parse()
+                .map_err(|_| ErrorReply::new("bad_request", format!("job = {v:?} is not a job number"))),
+            None => self
+                .lock_jobs()
+                .keys()
+                .next_back()
+                .copied()
+                .ok_or_else(|| ErrorReply::new("unknown_id", "no run has been started yet")),
+        }
+    }
+
+    fn status(&self, query: &Query) -> Result<RunJob, ErrorReply> {
+        let id = self.job_param(query)?;
+        let samples = matches!(query.parameters().get("samples"), Some("true" | "1" | ""));
+        self.snapshot(id, samples).ok_or_else(|| unknown_job(id))
+    }
+
+    fn cancel(&self, query: &Query) -> Result<RunJob, ErrorReply> {
+        let id = self.job_param(query)?;
+        if let Some(e) = self.lock_jobs().get(&id) {
+            e.live.cancel();
+        }
+        self.snapshot(id, false).ok_or_else(|| unknown_job(id))
+    }
+}
+
+fn unknown_job(id: u64) -> ErrorReply {
+    ErrorReply::new("unknown_id", format!("no job {id} (jobs are kept in memory while the executor runs)"))
+}
+
+async fn answer<T: serde::Serialize>(query: &Query, schema: &str, r: Result<T, ErrorReply>) {
+    match r {
+        Ok(v) => reply_json(query, schema, &v).await,
+        Err(e) => reply_error(query, &e).await,
+    }
+}
+
+/// Serve the executor's keys until `shutdown` resolves; a run in progress is cancelled (the arm is left in
+/// hold) and recorded before returning.
+pub async fn serve(
+    session: Session,
+    keys: Keys,
+    options: NodeOptions,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> anyhow::Result<()> {
+    let runs_dir = options.data_dir.join("runs");
+    std::fs::create_dir_all(&runs_dir)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", runs_dir.display()))?;
+    anyhow::ensure!(
+        options.live_rate_hz.is_finite() && options.live_rate_hz >= 0.0,
+        "the live rate must be ≥ 0 Hz, got {}",
+        options.live_rate_hz
+    );
+    let ex = Arc::new(Executor {
+        db: DbClient::new(&session, &keys),
+        session: session.clone(),
+        keys: keys.clone(),
+        options,
+        jobs: Mutex::new(BTreeMap::new()),
+        current: Mutex::new(None),
+        runtime: tokio::runtime::Handle::current(),
+    });
+    let declare = |l: &str| {
+        let key = keys.executor(l);
+        let session = session.clone();
+        async move { session.declare_queryable(&key).await.map_err(|e| anyhow::anyhow!("declare {key}: {e}")) }
+    };
+    let (run_q, status_q, cancel_q) =
+        (declare(leaf::RUN).await?, declare(leaf::STATUS).await?, declare(leaf::CANCEL).await?);
+    let publisher = session
+        .declare_publisher(keys.executor(leaf::TRACKING))
+        .encoding(cdr_encoding::<TrackingSample>())
+        .await
+        .map_err(|e| anyhow::anyhow!("declare {}: {e}", keys.executor(leaf::TRACKING)))?;
+    let _alive = declare_alive(&session, &keys, "executor", keys.robot()).await?;
+    tracing::info!("executor serving {}", keys.executor("**"));
+
+    let e = ex.clone();
+    let run_task = tokio::spawn(async move {
+        while let Ok(query) = run_q.recv_async().await {
+            let e = e.clone();
+            tokio::spawn(async move {
+                let r = match query_body::<RunRequest>(&query, "RunRequest") {
+                    Ok(req) => e.start(req).await,
+                    Err(err) => Err(err),
+                };
+                answer(&query, schema::RUN_JOB, r).await;
+            });
+        }
+    });
+    let e = ex.clone();
+    let status_task = tokio::spawn(async move {
+        while let Ok(query) = status_q.recv_async().await {
+            let r = e.status(&query);
+            answer(&query, schema::RUN_JOB, r).await;
+        }
+    });
+    let e = ex.clone();
+    let cancel_task = tokio::spawn(async move {
+        while let Ok(query) = cancel_q.recv_async().await {
+            let r = e.cancel(&query);
+            answer(&query, schema::RUN_JOB, r).await;
+        }
+    });
+    let e = ex.clone();
+    let rate = e.options.live_rate_hz;
+    let live_task = tokio::spawn(async move {
+        if rate == 0.0 {
+            return;
+        }
+        let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / rate));
+        tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+        let mut writer = CdrWriter::new();
+        let mut seen = (0u64, 0u64);
+        loop {
+            tick.tick().await;
+            let Some(id) = *e.current.lock().unwrap_or_else(|p| p.into_inner()) else { continue };
+            let Some(live) = e.lock_jobs().get(&id).map(|x| x.live.clone()) else { continue };
+            let since = if seen.0 == id { seen.1 } else { 0 };
+            if let Some((sample, n)) = live.newer_than(since) {
+                seen = (id, n);
+                let bytes = encode_cdr(&sample, &mut writer).to_vec();
+                if let Err(err) = publisher.put(bytes).await {
+                    tracing::debug!("live tracking: {err}");
+                }
+            }
+        }
+    });
+    shutdown.await;
+    for t in [run_task, status_task, cancel_task, live_task] {
+        t.abort();
+    }
+    let running = *ex.current.lock().unwrap_or_else(|p| p.into_inner());
+    if let Some(id) = running {
+        tracing::warn!("shutting down during job {id}: cancelling it (the arm stays in hold)");
+        if let Some(e) = ex.lock_jobs().get(&id) {
+            e.live.cancel();
+        }
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        while ex.current.lock().unwrap_or_else(|p| p.into_inner()).is_some()
+            && tokio::time::Instant::now() < deadline
+        {
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
+    Ok(())
+}
