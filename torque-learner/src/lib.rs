@@ -1,0 +1,14 @@
+//! # torque-learner — the torques each movement needs (paper section II-B, eq. 13)
+//!
+//! - [`feedforward_target`]: the torque signal learned from a C_high run (the commanded torque, plus the
+//!   low-gain controller's damping torque along the motion by default — why, with numbers, is there);
+//! - [`learn`]: runs a CMP with C_high at each κ through the executor, fits torque DMPs on the CMP's
+//!   phase and stores the CMP in the database.
+//!
+//! Model-free: only published robot state and the gains are used.
+
+pub mod feedforward_target;
+pub mod learn;
+
+pub use feedforward_target::{feedforward_target, Target};
+pub use learn::{learn, LearnReport, LearnRequest};
