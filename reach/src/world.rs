@@ -1,0 +1,131 @@
+//! The stages of reach as separate processes on this machine (the embedded default): the robot
+//! (plant-sim, lockstep unless asked), the simulated human, the database, the teach recorder and the
+//! executor. Each connects to those started before it; this process's own session connects to all.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use protocol::session::open_loopback;
+use protocol::zenoh::Session;
+use protocol::Keys;
+
+use crate::stages::{wait_all_alive, Launch, Stage};
+
+/// The running stages.
+pub struct World {
+    pub plant: Stage,
+    pub database: Stage,
+    pub human: Stage,
+    pub recorder: Stage,
+    pub executor: Stage,
+    pub session: Session,
+    pub keys: Keys,
+    pub data_dir: PathBuf,
+    pub launch: Launch,
+}
+
+/// What to start.
+#[derive(Clone, Debug)]
+pub struct WorldOptions {
+    pub data_dir: PathBuf,
+    /// Extra flags of `plant-sim run` (e.g. `--clock realtime`).
+    pub plant_args: Vec<String>,
+    /// Seed of the simulated human.
+    pub human_seed: u64,
+    /// Also listen on this endpoint in this process (so that clients can attach), e.g. tcp/127.0.0.1:7447.
+    pub listen: Option<String>,
+    pub launch: Launch,
+}
+
+impl Default for WorldOptions {
+    fn default() -> Self {
+        Self {
+            data_dir: PathBuf::from("reach-data"),
+            plant_args: vec![],
+            human_seed: 7,
+            listen: None,
+            launch: Launch::default(),
+        }
+    }
+}
+
+impl World {
+    pub async fn start(o: &WorldOptions) -> Result<Self, String> {
+        std::fs::create_dir_all(&o.data_dir)
+            .map_err(|e| format!("cannot create the data directory {}: {e}", o.data_dir.display()))?;
+        let data = absolute(&o.data_dir);
+        let data = data.to_str().ok_or("the data directory path is not UTF-8")?.to_string();
+        let l = &o.launch;
+        let mut plant_args = vec!["run".to_string()];
+        plant_args.extend(o.plant_args.iter().cloned());
+        let plant_args: Vec<&str> = plant_args.iter().map(String::as_str).collect();
+        let plant = l.start("plant-sim", "plant-sim", &plant_args, &[])?;
+        let database =
+            l.start("database", "database", &["--data-dir", &data], std::slice::from_ref(&plant.endpoint))?;
+        let seed = o.human_seed.to_string();
+        let human = l.start(
+            "human",
+            "plant-sim",
+            &["human", "--seed", &seed],
+            &[plant.endpoint.clone(), database.endpoint.clone()],
+        )?;
+        let recorder = l.start(
+            "teach-recorder",
+            "teach-recorder",
+            &["run", "--data-dir", &data],
+            &[plant.endpoint.clone(), database.endpoint.clone(), human.endpoint.clone()],
+        )?;
+        let executor = l.start(
+            "executor",
+            "executor",
+            &["run", "--data-dir", &data],
+            &[plant.endpoint.clone(), database.endpoint.clone(), recorder.endpoint.clone()],
+        )?;
+        let all: Vec<String> =
+            [&plant, &database, &human, &recorder, &executor].iter().map(|s| s.endpoint.clone()).collect();
+        let session =
+            open_loopback(o.listen.as_deref(), &all).await.map_err(|e| format!("zenoh session: {e}"))?;
+        let keys = Keys::default();
+        let alive: Vec<String> =
+            [("plant-sim", "lwr"), ("human", "lwr"), ("teach-recorder", "lwr"), ("executor", "lwr")]
+                .iter()
+                .map(|(c, i)| keys.alive(c, i))
+                .collect();
+        wait_all_alive(&session, &alive, Duration::from_secs(60)).await?;
+        let db = database::DbClient::new(&session, &keys);
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
+        while db.demonstrations().await.is_err() {
+            if tokio::time::Instant::now() > deadline {
+                return Err("the database did not answer within 60 s".into());
+            }
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+        Ok(Self {
+            plant,
+            database,
+            human,
+            recorder,
+            executor,
+            session,
+            keys,
+            data_dir: o.data_dir.clone(),
+            launch: o.launch.clone(),
+        })
+    }
+
+    /// Endpoints of every stage (for a one-shot process such as the torque learner).
+    pub fn endpoints(&self) -> Vec<String> {
+        [&self.plant, &self.database, &self.human, &self.recorder, &self.executor]
+            .iter()
+            .map(|s| s.endpoint.clone())
+            .collect()
+    }
+}
+
+fn absolute(p: &Path) -> PathBuf {
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        std::env::current_dir().map(|d| d.join(p)).unwrap_or_else(|_| p.to_path_buf())
+    }
+}

@@ -1,0 +1,132 @@
+//! Paper section II across separate processes (plant, simulated human, recorder, database, executor, and
+//! the torque learner as a one-shot process), on the default teaching scenario: Table I's upper half in
+//! kind, compliance under a push, runs recorded and retrievable, aborted runs stored with their reason,
+//! and clear errors.
+
+use std::time::Duration;
+
+use database::store::RunOutcome;
+use database::DbClient;
+use executor::api::{JobStatus, RunJob, RunRequest};
+use executor::controller::Controller;
+use executor::run::{Push, RunOptions, RunSamples};
+use executor::ExecutorClient;
+use protocol::recording::McapFile;
+use reach::experiment::{learn, run, teach};
+use reach::stages::{workspace_root, Launch};
+use reach::world::{World, WorldOptions};
+
+const KAPPAS: [f64; 3] = [1.0, 2.0, 3.0];
+
+fn sum(job: &RunJob) -> f64 {
+    assert_eq!(job.status, JobStatus::Completed, "{job:?}");
+    job.tracking.as_ref().expect("tracking").sum_mean
+}
+
+/// Per row, the largest joint difference between two runs of the same reference [rad].
+fn deflection(a: &RunSamples, b: &RunSamples) -> Vec<f64> {
+    (0..a.len().min(b.len()))
+        .map(|k| a.row(&a.q, k).iter().zip(b.row(&b.q, k)).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max))
+        .collect()
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn table_one_upper_half_compliance_recording_and_errors() {
+    let data = tempfile::tempdir().unwrap();
+    let root = workspace_root();
+    let options = WorldOptions {
+        data_dir: data.path().to_path_buf(),
+        launch: Launch { dir: root.clone(), ..Launch::default() },
+        ..WorldOptions::default()
+    };
+    let mut world = World::start(&options).await.unwrap();
+    let scenario = root.join("scenarios/default.toml");
+    let movements = reach::scenario::movements(&scenario).unwrap();
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    let db = DbClient::new(&world.session, &world.keys);
+    let opts = RunOptions::default();
+
+    for m in &movements {
+        let name = &m.name;
+        teach(&world.session, &world.keys, scenario.to_str().unwrap(), name, &m.start).await.unwrap();
+        let report = learn(&world.endpoints(), name, &KAPPAS, &["--reset-to-start"]).unwrap();
+        assert_eq!(report.learned_kappas, KAPPAS);
+        for k in &report.kappas {
+            // Torque DMP reproduction of the learned signal [N·m]: small against the 1-40 N·m it carries.
+            assert!(k.fit.worst_rmse() < 0.5, "{name} κ {}: torque fit RMSE {}", k.kappa, k.fit.worst_rmse());
+        }
+        let high = sum(&run(&exec, name, 1.0, Controller::High, &opts, false).await.unwrap());
+        let mut line = format!("{name}: C_high {high:.2}");
+        for kappa in KAPPAS {
+            let low = sum(&run(&exec, name, kappa, Controller::Low, &opts, false).await.unwrap());
+            let ff =
+                sum(&run(&exec, name, kappa, Controller::LowWithFeedForward, &opts, false).await.unwrap());
+            line += &format!(" | κ {kappa}: C_low {low:.1}, C_low+τ_ff {ff:.2} ({:.1}x)", low / ff);
+            if kappa == 1.0 {
+                assert!(low >= 20.0 * high, "{line}: C_low must be ≥ 20x C_high");
+            }
+            assert!(ff <= low / 8.0, "{line}: C_low + τ_ff must be ≤ C_low / 8");
+        }
+        eprintln!("{line}");
+    }
+
+    // Compliance: the same push deflects the arm ≥ 10x more under C_low + τ_ff than under C_high, and the
+    // arm returns to its path. 5 N·m on A4 for 0.2 s, 1 s into the 2.4 s movement.
+    let name = &movements[0].name;
+    let mut torque = vec![0.0; 7];
+    torque[3] = 5.0;
+    let pushed =
+        RunOptions { push: Some(Push { at: 1.0, torque, duration: 0.2 }), hold_after: 0.5, ..opts.clone() };
+    let calm = RunOptions { hold_after: 0.5, ..opts.clone() };
+    let mut peak = Vec::new();
+    for c in [Controller::High, Controller::LowWithFeedForward] {
+        let a = run(&exec, name, 1.0, c, &calm, true).await.unwrap();
+        let b = run(&exec, name, 1.0, c, &pushed, true).await.unwrap();
+        let d = deflection(a.samples.as_ref().unwrap(), b.samples.as_ref().unwrap());
+        let max = d.iter().copied().fold(0.0, f64::max);
+        let end = *d.last().unwrap();
+        eprintln!("{}: push deflection max {max:.2e} rad, at the end {end:.2e} rad", c.as_str());
+        assert!(end < 0.05 * max, "{}: the arm did not return to its path ({end} of {max} rad)", c.as_str());
+        peak.push(max);
+    }
+    assert!(peak[1] >= 10.0 * peak[0], "deflection C_low+τ_ff {} vs C_high {}", peak[1], peak[0]);
+
+    // Runs are recorded and retrievable.
+    let runs = db.runs(Some(name)).await.unwrap();
+    assert!(runs.len() >= 3 + 7 + 4, "{} runs of {name}", runs.len());
+    let last = runs.iter().max_by_key(|r| r.id).unwrap();
+    let file = McapFile::open(&data.path().join(last.recording.as_ref().unwrap())).unwrap();
+    let channels = file.channels().unwrap();
+    assert_eq!(channels.len(), 1);
+    assert_eq!(channels[0].schema_name.as_deref(), Some("reach_msgs/msg/TrackingSample"));
+
+    // An aborted run is stored as aborted, with its reason: C_low cannot hold 1 mrad.
+    let strict = RunOptions { error_bound: 1e-3, ..opts.clone() };
+    let job = run(&exec, name, 1.0, Controller::Low, &strict, false).await.unwrap();
+    assert_eq!(job.status, JobStatus::Aborted);
+    let stored = db.run(job.run_id.unwrap()).await.unwrap();
+    match stored.outcome {
+        RunOutcome::Aborted(reason) => assert!(reason.contains("from its setpoint"), "{reason}"),
+        o => panic!("stored as {o:?}"),
+    }
+
+    // Clear errors: unknown CMP, κ not learned, robot not answering.
+    let req = |cmp: &str, kappa: f64, controller| RunRequest {
+        cmp: cmp.into(),
+        kappa,
+        controller,
+        ..RunRequest::default()
+    };
+    let e = exec.start(&req("nope", 1.0, Controller::High)).await.unwrap_err();
+    let r = e.remote().unwrap();
+    assert_eq!(r.kind, "unknown_id");
+    assert!(r.error.contains(name), "{}", r.error);
+    let e = exec.start(&req(name, 1.5, Controller::LowWithFeedForward)).await.unwrap_err();
+    let r = e.remote().unwrap();
+    assert_eq!(r.kind, "not_learned");
+    assert!(r.error.contains("[1.0, 2.0, 3.0]"), "{}", r.error);
+    world.plant.stop();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+    let e = exec.start(&req(name, 1.0, Controller::High)).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "unavailable", "{e}");
+}
