@@ -1,6 +1,7 @@
 //! Runs one hot path of the benchmarks a fixed number of times, for instruction counting with
 //! `valgrind --tool=callgrind` (see docs/BENCHMARKS.md, "## primitives"):
-//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4 [iterations]`.
+//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4|activate|forcing [iterations]`
+//! (`activate` and `forcing`: 1000 calls per iteration).
 
 use std::hint::black_box;
 
@@ -33,6 +34,7 @@ fn main() {
     let config = DmpConfig::default();
     let (dmp, report) = Dmp::fit(&times, &samples, &config, Regression::default()).expect("fit");
     let dt = DURATION / 1000.0;
+    let phases: Vec<f64> = (0..1000).map(|k| 0.998f64.powi(k)).collect();
     let mut check = 0.0;
     for _ in 0..iterations {
         check += match what.as_str() {
@@ -55,7 +57,22 @@ fn main() {
                 black_box(&dmp).rollout_with(1.0, dt, DURATION, Integrator::Rk4).expect("rollout").positions
                     [(500, 3)]
             }
-            other => panic!("unknown workload {other}: fit, lwr, rollout, euler or rk4"),
+            // 1000 calls each (as in the basis_activate_50 / forcing_term_7dof_50basis benchmarks).
+            "activate" => {
+                let mut scratch = vec![0.0; dmp.n_basis()];
+                phases.iter().map(|&x| dmp.basis().activate(black_box(x), &mut scratch).sum).sum()
+            }
+            "forcing" => {
+                let (mut scratch, mut out) = (vec![0.0; dmp.n_basis()], vec![0.0; DOF]);
+                phases
+                    .iter()
+                    .map(|&x| {
+                        dmp.forcing_term_into(black_box(x), &mut scratch, &mut out);
+                        out[0]
+                    })
+                    .sum()
+            }
+            other => panic!("unknown workload {other}: fit, lwr, rollout, euler, rk4, activate or forcing"),
         };
     }
     println!("{what} x{iterations}: check {check:.17e}, fit rmse {:.3e}", report.worst_rmse());
