@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 use crate::basis::Basis;
 use crate::derivative::Stencils;
 use crate::error::{positive, time_scale as check_time_scale, PrimitivesError, Result};
-use crate::integrate::{Integrator, System};
+use crate::integrate::{Integrator, Propagator, System};
 use crate::phase::Phase;
 use crate::regression::{fit_weights, Design, Regression};
 use crate::runner::DmpRunner;
@@ -432,36 +432,43 @@ impl Dmp {
     }
 
     /// RK4 over pairs of samples `k → k+2` with the forcing at `k+1` as midpoint (see [`Dmp::rollout`]).
+    ///
+    /// Every step has the same length `2 dt`, so it is applied as its affine map ([`Propagator`]); the
+    /// phases come from one vectorised pass over the grid (the same closed form as the runner).
     fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
         let (dof, n) = (self.dof, steps + 1);
         let t_scaled = time_scale * self.duration;
         let system = System::new(self.alpha_z, self.beta_z, t_scaled);
+        let h = 2.0 * dt;
+        let propagator = Propagator::new(&system, h, true);
+        let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
         let mut state = crate::runner::Transform::new(self, time_scale);
-        let mut out = RolloutWriter::new(n, dof);
+        let mut out = RolloutWriter::new(n, self.dof);
         // Padded like the state (see `Transform`), so every per-DoF loop runs in fixed-size chunks.
         let stride = self.stride;
         let (mut f1, mut f2) = (vec![0.0; stride], vec![0.0; stride]);
         let (mut y0, mut v0) = (vec![0.0; stride], vec![0.0; stride]);
         let (mut ym, mut ydm, mut yddm) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
         let (mut vm, mut yd_unused) = (vec![0.0; stride], vec![0.0; stride]);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&state.goal, &mut gy, &mut gv);
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;
-        let phase_at = |k: usize| self.phase.at_time(k as f64 * dt, self.duration, time_scale);
         let st = &mut state;
-        out.push_raw(0.0, 1.0, st.position(), st.velocity(), st.acceleration());
-        let h = 2.0 * dt;
+        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        let inv_t = 1.0 / t_scaled;
         let mut k = 0;
         while k + 2 <= steps {
-            let (x1, x2) = (phase_at(k + 1), phase_at(k + 2));
+            let (x1, x2) = (phases[k + 1], phases[k + 2]);
             hint = Some(self.forcing_term_near(x1, hint, &mut scratch, &mut f1));
             hint = Some(self.forcing_term_near(x2, hint, &mut scratch, &mut f2));
             y0.copy_from_slice(&st.y);
             v0.copy_from_slice(&st.v);
-            system.rk4_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, &f1, &f2, h);
+            propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &f1, &f2);
             for j in 0..stride {
                 // Cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T.
                 let (p0, p1) = (y0[j], st.y[j]);
-                let (m0, m1) = (v0[j] / t_scaled, st.v[j] / t_scaled);
+                let (m0, m1) = (v0[j] * inv_t, st.v[j] * inv_t);
                 ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
                 ydm[j] = 1.5 * (p1 - p0) / h - 0.25 * (m0 + m1);
                 // The acceleration at the middle follows from eq. 10 with the interpolated state (v = T ẏ).
@@ -476,9 +483,46 @@ impl Dmp {
         }
         if k < steps {
             let (xm, x1) =
-                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phase_at(k + 1));
+                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phases[k + 1]);
             st.advance(self, Integrator::Rk4, xm, x1, dt);
             out.push_raw((k + 1) as f64 * dt, x1, st.position(), st.velocity(), st.acceleration());
+        }
+        out.finish()
+    }
+
+    /// Steps of `dt` of `integrator` from 0 to `steps · dt` (the body of [`Dmp::rollout_with`]): what a
+    /// [`DmpRunner`] stepped to `k · dt` computes, but with the phases (RK4 midpoints included) from
+    /// vectorised passes over the grid, and RK4 steps (all of length `dt`) applied as their affine map
+    /// ([`Propagator`], a few ulp from the staged step). Euler keeps the staged step: it is already a
+    /// short chain, and its map measured 2 % more instructions per rollout.
+    fn rollout_uniform(&self, time_scale: f64, dt: f64, steps: usize, integrator: Integrator) -> Rollout {
+        let (n, stride) = (steps + 1, self.stride);
+        let system = System::new(self.alpha_z, self.beta_z, time_scale * self.duration);
+        let rk4 = integrator == Integrator::Rk4;
+        let propagator = Propagator::new(&system, dt, rk4);
+        let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
+        let mids = if rk4 { self.phase.at_grid(dt, 0.5, steps, self.duration, time_scale) } else { vec![] };
+        let mut st = crate::runner::Transform::new(self, time_scale);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&st.goal, &mut gy, &mut gv);
+        let (mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride]);
+        let mut scratch = vec![0.0; self.basis.len()];
+        let mut hint = None;
+        let mut out = RolloutWriter::new(n, self.dof);
+        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        for k in 1..=steps {
+            if rk4 {
+                hint = Some(self.forcing_term_near(mids[k - 1], hint, &mut scratch, &mut fm));
+            }
+            hint = Some(self.forcing_term_near(phases[k], hint, &mut scratch, &mut f1));
+            if rk4 {
+                propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &fm, &f1);
+            } else {
+                system.euler_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, dt);
+            }
+            std::mem::swap(&mut st.f_now, &mut f1);
+            st.update_outputs();
+            out.push_raw(k as f64 * dt, phases[k], st.position(), st.velocity(), st.acceleration());
         }
         out.finish()
     }
@@ -502,14 +546,7 @@ impl Dmp {
             });
         }
         let steps = step_count(dt, end_time)?;
-        let mut runner = DmpRunner::with_integrator(self, time_scale, integrator)?;
-        let mut out = RolloutWriter::new(steps + 1, self.dof);
-        out.push(&runner);
-        for k in 1..=steps {
-            runner.step_to(self, k as f64 * dt);
-            out.push(&runner);
-        }
-        Ok(out.finish())
+        Ok(self.rollout_uniform(time_scale, dt, steps, integrator))
     }
 
     /// Samples at the given `times` (strictly increasing, ≥ 0), integrating from `t = 0` with steps of at

@@ -31,6 +31,23 @@ impl Phase {
         crate::exp::exp(-self.alpha_x * time / (time_scale * duration))
     }
 
+    /// [`Phase::at_time`] at `t_k = (k + offset) · dt` for `k = 0 … n−1`, all in one vectorisable pass
+    /// (the same arithmetic per element: `exp(−α_x t_k / (κ τ_dmp))`).
+    pub(crate) fn at_grid(&self, dt: f64, offset: f64, n: usize, duration: f64, time_scale: f64) -> Vec<f64> {
+        let (alpha, scaled) = (self.alpha_x, time_scale * duration);
+        let arg = |k: usize| -alpha * ((k as f64 + offset) * dt) / scaled;
+        let mut out: Vec<f64> = (0..n).map(|k| crate::exp::exp_nonpositive(arg(k))).collect();
+        // `exp` takes libm below −700 (beyond 350 κτ with the default α_x); rare, so fixed up afterwards
+        // rather than branching in the loop.
+        for (k, x) in out.iter_mut().enumerate() {
+            let a = arg(k);
+            if !(-700.0..=0.0).contains(&a) {
+                *x = a.exp();
+            }
+        }
+        out
+    }
+
     /// Inverse of [`Phase::at_time`]: the time at which the phase reaches `phase` (∈ (0, 1]).
     #[inline]
     pub fn time_at(&self, phase: f64, duration: f64, time_scale: f64) -> f64 {
