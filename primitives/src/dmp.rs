@@ -762,9 +762,17 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
     let (n, dof, tau) = (times.len(), dmp.dof, dmp.duration);
     let max_step = RK4_OMEGA_STEP * tau / (dmp.alpha_z * dmp.beta_z).sqrt();
     let system = System::new(dmp.alpha_z, dmp.beta_z, tau);
-    let mut pos = dmp.start.clone();
-    let mut vel: Vec<f64> = dmp.start_velocity.iter().map(|v| v * tau).collect();
-    let (mut f0, mut fm, mut f1) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    // Padded to the weight stride (zeros beyond `dof`), so the paired steps run in fixed 8-wide chunks.
+    let stride = dmp.stride;
+    let padded = |v: &[f64]| {
+        let mut p = vec![0.0; stride];
+        p[..dof].copy_from_slice(v);
+        p
+    };
+    let mut pos = padded(&dmp.start);
+    let mut vel = padded(&dmp.start_velocity.iter().map(|v| v * tau).collect::<Vec<_>>());
+    let goal = padded(&dmp.goal);
+    let (mut f0, mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
     let (mut pos0, mut vel0, mut middle) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
     let mut scratch = vec![0.0; dmp.basis.len()];
     let mut hint = None;
@@ -787,13 +795,18 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
     let uniform = 2.0 * h <= max_step && times.windows(2).all(|w| ((w[1] - w[0]) - h).abs() <= 1e-9 * h);
     let mut k = 0;
     if uniform {
+        // Every paired step has the length 2h (to the 1e−9 the grid check allows): its affine map, whose
+        // state chain is 2 multiply-adds deep instead of 8 (see `Propagator`).
+        let propagator = Propagator::new(&system, 2.0 * h, true);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&goal, &mut gy, &mut gv);
         while k + 2 < n {
             sample_forcing(k + 1, &mut fm);
             sample_forcing(k + 2, &mut f1);
-            pos0.copy_from_slice(&pos);
-            vel0.copy_from_slice(&vel);
+            pos0.copy_from_slice(&pos[..dof]);
+            vel0.copy_from_slice(&vel[..dof]);
             let step = times[k + 2] - times[k];
-            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, step);
+            propagator.step(&mut pos, &mut vel, &gy, &gv, &f0, &fm, &f1);
             for j in 0..dof {
                 // Cubic Hermite at the middle: (p0 + p1)/2 + H (ṗ0 − ṗ1)/8, with ṗ = v / τ.
                 middle[j] = 0.5 * (pos0[j] + pos[j]) + step / 8.0 * (vel0[j] - vel[j]) / tau;
@@ -818,7 +831,7 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
                 let x1 = dmp.phase.at_time(t1, tau, 1.0);
                 hint = Some(dmp.forcing_term_near(x1, hint, &mut scratch, &mut f1));
             }
-            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, t1 - t0);
+            system.rk4_step(&mut pos, &mut vel, &goal, &f0, &fm, &f1, t1 - t0);
             std::mem::swap(&mut f0, &mut f1);
         }
         record(k + 1, &pos);

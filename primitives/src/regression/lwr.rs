@@ -17,7 +17,7 @@ pub(crate) fn fit(n_basis: usize, design: &Design, targets: &[f64], dof: usize) 
     for k in 0..n {
         let (lo, row) = design.row(k);
         let s = design.phases[k];
-        let scale = design.raw_sum[k];
+        let scale = design.raw_sum(k);
         for (a, &p) in row.iter().enumerate() {
             let i = lo + a;
             let psi = p * scale;

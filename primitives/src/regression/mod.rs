@@ -52,8 +52,10 @@ pub(crate) struct Design {
     pub offset: Vec<usize>,
     /// Normalised activations `ψ_i / Σψ` of each band, concatenated.
     pub values: Vec<f64>,
-    /// Per sample: `Σψ` (raw sum, possibly 0 after underflow — only used by LWR as a weight scale).
-    pub raw_sum: Vec<f64>,
+    /// Per sample: the band's `(Σ exp(m − e_i), m)`, so that `Σψ = sum · exp(−m)` (the raw sum, possibly 0
+    /// after underflow) — only LWR needs it, as a weight scale ([`Design::raw_sum`]); computing its
+    /// exponential only there saves one `exp` per sample in the ridge fit.
+    pub sum_and_min: Vec<(f64, f64)>,
     /// Per sample phase `x_k`.
     pub phases: Vec<f64>,
 }
@@ -65,7 +67,7 @@ impl Design {
         let mut lo = Vec::with_capacity(n);
         let mut offset = Vec::with_capacity(n + 1);
         let mut values = Vec::with_capacity(n * 12);
-        let mut raw_sum = Vec::with_capacity(n);
+        let mut sum_and_min = Vec::with_capacity(n);
         offset.push(0);
         let mut hint = None;
         for &x in phases {
@@ -75,9 +77,16 @@ impl Design {
             values.extend(scratch[band.lo..=band.hi].iter().map(|a| a * inv));
             lo.push(band.lo);
             offset.push(values.len());
-            raw_sum.push(band.sum * crate::exp::exp_nonpositive(-band.min_exponent));
+            sum_and_min.push((band.sum, band.min_exponent));
         }
-        Self { lo, offset, values, raw_sum, phases: phases.to_vec() }
+        Self { lo, offset, values, sum_and_min, phases: phases.to_vec() }
+    }
+
+    /// `Σψ` at sample `k` (raw sum of eq. 5's denominator, possibly 0 after underflow).
+    #[inline]
+    pub fn raw_sum(&self, k: usize) -> f64 {
+        let (sum, m) = self.sum_and_min[k];
+        sum * crate::exp::exp_nonpositive(-m)
     }
 
     /// Band of sample `k`: first index and the normalised activations.
