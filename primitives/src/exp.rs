@@ -14,7 +14,7 @@
 /// polynomial): every operation is a plain f64 or u64 lane operation, so a loop of these exponentials
 /// (the basis window) is vectorised by the compiler even with plain SSE2, two per instruction. Measured
 /// relative error vs `f64::exp`: 2.2e−16 (≈ 1 ulp) on `[−40, 0]` and on `[−700, 0]` (test
-/// `fast_exp_matches_libm`, bound 4e−16); the table version measured up to 4e−16.
+/// `fast_exp_matches_libm`, bound 4e−16, which the table version also met).
 #[inline(always)]
 pub fn exp_nonpositive(x: f64) -> f64 {
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
