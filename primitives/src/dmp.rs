@@ -43,7 +43,7 @@ use serde::{Deserialize, Serialize};
 use crate::basis::Basis;
 use crate::derivative::Stencils;
 use crate::error::{positive, time_scale as check_time_scale, PrimitivesError, Result};
-use crate::integrate::{Integrator, System};
+use crate::integrate::{Integrator, Propagator, System};
 use crate::phase::Phase;
 use crate::regression::{fit_weights, Design, Regression};
 use crate::runner::DmpRunner;
@@ -432,36 +432,43 @@ impl Dmp {
     }
 
     /// RK4 over pairs of samples `k → k+2` with the forcing at `k+1` as midpoint (see [`Dmp::rollout`]).
+    ///
+    /// Every step has the same length `2 dt`, so it is applied as its affine map ([`Propagator`]); the
+    /// phases come from one vectorised pass over the grid (the same closed form as the runner).
     fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
         let (dof, n) = (self.dof, steps + 1);
         let t_scaled = time_scale * self.duration;
         let system = System::new(self.alpha_z, self.beta_z, t_scaled);
+        let h = 2.0 * dt;
+        let propagator = Propagator::new(&system, h, true);
+        let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
         let mut state = crate::runner::Transform::new(self, time_scale);
-        let mut out = RolloutWriter::new(n, dof);
+        let mut out = RolloutWriter::new(n, self.dof);
         // Padded like the state (see `Transform`), so every per-DoF loop runs in fixed-size chunks.
         let stride = self.stride;
         let (mut f1, mut f2) = (vec![0.0; stride], vec![0.0; stride]);
         let (mut y0, mut v0) = (vec![0.0; stride], vec![0.0; stride]);
         let (mut ym, mut ydm, mut yddm) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
         let (mut vm, mut yd_unused) = (vec![0.0; stride], vec![0.0; stride]);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&state.goal, &mut gy, &mut gv);
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;
-        let phase_at = |k: usize| self.phase.at_time(k as f64 * dt, self.duration, time_scale);
         let st = &mut state;
-        out.push_raw(0.0, 1.0, st.position(), st.velocity(), st.acceleration());
-        let h = 2.0 * dt;
+        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        let inv_t = 1.0 / t_scaled;
         let mut k = 0;
         while k + 2 <= steps {
-            let (x1, x2) = (phase_at(k + 1), phase_at(k + 2));
+            let (x1, x2) = (phases[k + 1], phases[k + 2]);
             hint = Some(self.forcing_term_near(x1, hint, &mut scratch, &mut f1));
             hint = Some(self.forcing_term_near(x2, hint, &mut scratch, &mut f2));
             y0.copy_from_slice(&st.y);
             v0.copy_from_slice(&st.v);
-            system.rk4_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, &f1, &f2, h);
+            propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &f1, &f2);
             for j in 0..stride {
                 // Cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T.
                 let (p0, p1) = (y0[j], st.y[j]);
-                let (m0, m1) = (v0[j] / t_scaled, st.v[j] / t_scaled);
+                let (m0, m1) = (v0[j] * inv_t, st.v[j] * inv_t);
                 ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
                 ydm[j] = 1.5 * (p1 - p0) / h - 0.25 * (m0 + m1);
                 // The acceleration at the middle follows from eq. 10 with the interpolated state (v = T ẏ).
@@ -476,9 +483,46 @@ impl Dmp {
         }
         if k < steps {
             let (xm, x1) =
-                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phase_at(k + 1));
+                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phases[k + 1]);
             st.advance(self, Integrator::Rk4, xm, x1, dt);
             out.push_raw((k + 1) as f64 * dt, x1, st.position(), st.velocity(), st.acceleration());
+        }
+        out.finish()
+    }
+
+    /// Steps of `dt` of `integrator` from 0 to `steps · dt` (the body of [`Dmp::rollout_with`]): what a
+    /// [`DmpRunner`] stepped to `k · dt` computes, but with the phases (RK4 midpoints included) from
+    /// vectorised passes over the grid, and RK4 steps (all of length `dt`) applied as their affine map
+    /// ([`Propagator`], a few ulp from the staged step). Euler keeps the staged step: it is already a
+    /// short chain, and its map measured 2 % more instructions per rollout.
+    fn rollout_uniform(&self, time_scale: f64, dt: f64, steps: usize, integrator: Integrator) -> Rollout {
+        let (n, stride) = (steps + 1, self.stride);
+        let system = System::new(self.alpha_z, self.beta_z, time_scale * self.duration);
+        let rk4 = integrator == Integrator::Rk4;
+        let propagator = Propagator::new(&system, dt, rk4);
+        let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
+        let mids = if rk4 { self.phase.at_grid(dt, 0.5, steps, self.duration, time_scale) } else { vec![] };
+        let mut st = crate::runner::Transform::new(self, time_scale);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&st.goal, &mut gy, &mut gv);
+        let (mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride]);
+        let mut scratch = vec![0.0; self.basis.len()];
+        let mut hint = None;
+        let mut out = RolloutWriter::new(n, self.dof);
+        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        for k in 1..=steps {
+            if rk4 {
+                hint = Some(self.forcing_term_near(mids[k - 1], hint, &mut scratch, &mut fm));
+            }
+            hint = Some(self.forcing_term_near(phases[k], hint, &mut scratch, &mut f1));
+            if rk4 {
+                propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &fm, &f1);
+            } else {
+                system.euler_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, dt);
+            }
+            std::mem::swap(&mut st.f_now, &mut f1);
+            st.update_outputs();
+            out.push_raw(k as f64 * dt, phases[k], st.position(), st.velocity(), st.acceleration());
         }
         out.finish()
     }
@@ -502,14 +546,7 @@ impl Dmp {
             });
         }
         let steps = step_count(dt, end_time)?;
-        let mut runner = DmpRunner::with_integrator(self, time_scale, integrator)?;
-        let mut out = RolloutWriter::new(steps + 1, self.dof);
-        out.push(&runner);
-        for k in 1..=steps {
-            runner.step_to(self, k as f64 * dt);
-            out.push(&runner);
-        }
-        Ok(out.finish())
+        Ok(self.rollout_uniform(time_scale, dt, steps, integrator))
     }
 
     /// Samples at the given `times` (strictly increasing, ≥ 0), integrating from `t = 0` with steps of at
@@ -725,9 +762,17 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
     let (n, dof, tau) = (times.len(), dmp.dof, dmp.duration);
     let max_step = RK4_OMEGA_STEP * tau / (dmp.alpha_z * dmp.beta_z).sqrt();
     let system = System::new(dmp.alpha_z, dmp.beta_z, tau);
-    let mut pos = dmp.start.clone();
-    let mut vel: Vec<f64> = dmp.start_velocity.iter().map(|v| v * tau).collect();
-    let (mut f0, mut fm, mut f1) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
+    // Padded to the weight stride (zeros beyond `dof`), so the paired steps run in fixed 8-wide chunks.
+    let stride = dmp.stride;
+    let padded = |v: &[f64]| {
+        let mut p = vec![0.0; stride];
+        p[..dof].copy_from_slice(v);
+        p
+    };
+    let mut pos = padded(&dmp.start);
+    let mut vel = padded(&dmp.start_velocity.iter().map(|v| v * tau).collect::<Vec<_>>());
+    let goal = padded(&dmp.goal);
+    let (mut f0, mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
     let (mut pos0, mut vel0, mut middle) = (vec![0.0; dof], vec![0.0; dof], vec![0.0; dof]);
     let mut scratch = vec![0.0; dmp.basis.len()];
     let mut hint = None;
@@ -750,13 +795,18 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
     let uniform = 2.0 * h <= max_step && times.windows(2).all(|w| ((w[1] - w[0]) - h).abs() <= 1e-9 * h);
     let mut k = 0;
     if uniform {
+        // Every paired step has the length 2h (to the 1e−9 the grid check allows): its affine map, whose
+        // state chain is 2 multiply-adds deep instead of 8 (see `Propagator`).
+        let propagator = Propagator::new(&system, 2.0 * h, true);
+        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
+        propagator.goal_terms(&goal, &mut gy, &mut gv);
         while k + 2 < n {
             sample_forcing(k + 1, &mut fm);
             sample_forcing(k + 2, &mut f1);
-            pos0.copy_from_slice(&pos);
-            vel0.copy_from_slice(&vel);
+            pos0.copy_from_slice(&pos[..dof]);
+            vel0.copy_from_slice(&vel[..dof]);
             let step = times[k + 2] - times[k];
-            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, step);
+            propagator.step(&mut pos, &mut vel, &gy, &gv, &f0, &fm, &f1);
             for j in 0..dof {
                 // Cubic Hermite at the middle: (p0 + p1)/2 + H (ṗ0 − ṗ1)/8, with ṗ = v / τ.
                 middle[j] = 0.5 * (pos0[j] + pos[j]) + step / 8.0 * (vel0[j] - vel[j]) / tau;
@@ -781,7 +831,7 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
                 let x1 = dmp.phase.at_time(t1, tau, 1.0);
                 hint = Some(dmp.forcing_term_near(x1, hint, &mut scratch, &mut f1));
             }
-            system.rk4_step(&mut pos, &mut vel, &dmp.goal, &f0, &fm, &f1, t1 - t0);
+            system.rk4_step(&mut pos, &mut vel, &goal, &f0, &fm, &f1, t1 - t0);
             std::mem::swap(&mut f0, &mut f1);
         }
         record(k + 1, &pos);
