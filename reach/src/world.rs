@@ -1,6 +1,6 @@
 //! The stages of reach as separate processes on this machine (the embedded default): the robot
 //! (plant-sim, lockstep unless asked), the simulated human, the database, the teach recorder and the
-//! executor. Each connects to those started before it; this process's own session connects to all.
+//! executor and the planner. Each connects to those started before it; this process's own session connects to all.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -18,6 +18,7 @@ pub struct World {
     pub human: Stage,
     pub recorder: Stage,
     pub executor: Stage,
+    pub planner: Stage,
     pub session: Session,
     pub keys: Keys,
     pub data_dir: PathBuf,
@@ -81,16 +82,29 @@ impl World {
             &["run", "--data-dir", &data],
             &[plant.endpoint.clone(), database.endpoint.clone(), recorder.endpoint.clone()],
         )?;
-        let all: Vec<String> =
-            [&plant, &database, &human, &recorder, &executor].iter().map(|s| s.endpoint.clone()).collect();
+        let planner = l.start(
+            "planner",
+            "planner",
+            &["run"],
+            &[plant.endpoint.clone(), database.endpoint.clone(), executor.endpoint.clone()],
+        )?;
+        let all: Vec<String> = [&plant, &database, &human, &recorder, &executor, &planner]
+            .iter()
+            .map(|s| s.endpoint.clone())
+            .collect();
         let session =
             open_loopback(o.listen.as_deref(), &all).await.map_err(|e| format!("zenoh session: {e}"))?;
         let keys = Keys::default();
-        let alive: Vec<String> =
-            [("plant-sim", "lwr"), ("human", "lwr"), ("teach-recorder", "lwr"), ("executor", "lwr")]
-                .iter()
-                .map(|(c, i)| keys.alive(c, i))
-                .collect();
+        let alive: Vec<String> = [
+            ("plant-sim", "lwr"),
+            ("human", "lwr"),
+            ("teach-recorder", "lwr"),
+            ("executor", "lwr"),
+            ("planner", "main"),
+        ]
+        .iter()
+        .map(|(c, i)| keys.alive(c, i))
+        .collect();
         wait_all_alive(&session, &alive, Duration::from_secs(60)).await?;
         let db = database::DbClient::new(&session, &keys);
         let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
@@ -106,6 +120,7 @@ impl World {
             human,
             recorder,
             executor,
+            planner,
             session,
             keys,
             data_dir: o.data_dir.clone(),
@@ -115,7 +130,7 @@ impl World {
 
     /// Endpoints of every stage (for a one-shot process such as the torque learner).
     pub fn endpoints(&self) -> Vec<String> {
-        [&self.plant, &self.database, &self.human, &self.recorder, &self.executor]
+        [&self.plant, &self.database, &self.human, &self.recorder, &self.executor, &self.planner]
             .iter()
             .map(|s| s.endpoint.clone())
             .collect()

@@ -1,0 +1,71 @@
+//! Plan latency on a 10^5-state motion database (synthetic 7-DoF reaching library, κ ∈ {1, 2, 3}):
+//! endpoint resolution, the search on the chosen level, eq. 19 and the two DMP fits of the new CMP.
+//!
+//! `cargo bench -p planner --bench plan -- --output-format bencher`
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use database::motion_db::synthetic::SyntheticLibrary;
+use database::{BuildParameters, MotionDatabase};
+use planner::plan::DemonstrationEnds;
+use planner::search::Search;
+use planner::{Endpoint, LevelChoice, PlanRequest, Planner};
+
+fn planner(samples: usize) -> (Planner, Vec<String>) {
+    let synthetic = SyntheticLibrary::reaching(samples);
+    let demos = synthetic.generate();
+    let db = MotionDatabase::build(&synthetic.library(), &BuildParameters::default()).unwrap();
+    let dim = 2 * synthetic.dof;
+    let mut ends = BTreeMap::new();
+    for d in &demos {
+        let n = d.states.len() / dim;
+        ends.insert(
+            d.name.clone(),
+            DemonstrationEnds { start: d.states[..dim].to_vec(), last: d.states[(n - 1) * dim..].to_vec() },
+        );
+    }
+    (Planner::new(db, ends, None), demos.iter().map(|d| d.name.clone()).collect())
+}
+
+fn plan(c: &mut Criterion) {
+    let (mut p, names) = planner(100_000);
+    let req = |i: usize| PlanRequest {
+        from: Endpoint::Start(names[i].clone()),
+        to: Endpoint::Final(names[i + 1].clone()),
+        kappa: 1.0,
+        level: LevelChoice::Auto,
+        all_kappas: false,
+        name: None,
+        store: false,
+    };
+    let requests: Vec<PlanRequest> = (0..16).map(|i| req(3 * i)).collect();
+    for r in &requests {
+        p.plan(r).unwrap();
+    }
+    let mut group = c.benchmark_group("plan_1e5_states");
+    group.sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
+    let mut k = 0;
+    group.bench_function("plan_auto_level_kappa1", |b| {
+        b.iter(|| {
+            k = (k + 1) % requests.len();
+            black_box(p.plan(&requests[k]).unwrap())
+        })
+    });
+    let level = p.db.deepest_level();
+    let n = level.node_count();
+    let mut search = Search::default();
+    let mut s = 0;
+    group.bench_function("search_deepest_level", |b| {
+        b.iter(|| {
+            s = (s + 7919) % n;
+            black_box(search.shortest_path(&level, s, (s * 31 + 17) % n))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, plan);
+criterion_main!(benches);

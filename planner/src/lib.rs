@@ -1,0 +1,14 @@
+//! # planner — new compliant movements from parts of demonstrated ones (paper section III-B)
+//!
+//! - [`search`]: the most probable node path in a level's transition graph (cost −log P, eq. 18);
+//! - [`plan`]: endpoints, level choice (`auto`: the deepest level connecting start and goal), the sequence
+//!   of eq. 19, which demonstrations the path follows and where it switches;
+//! - [`synthesis`]: the sequence encoded as a CMP (kinematic DMP + torque DMP per κ);
+//! - [`node`]: `reach/planner/plan` over zenoh.
+
+pub mod node;
+pub mod plan;
+pub mod search;
+pub mod synthesis;
+
+pub use plan::{Endpoint, LevelChoice, Plan, PlanError, PlanRequest, Planner};

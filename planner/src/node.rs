@@ -1,0 +1,238 @@
+//! `planner run`: serves `reach/planner/plan`. Body `reach/PlanRequest` (JSON) or selector parameters
+//! `from=start:<demo>|final:<demo>|q:<q1>,…;to=…;kappa=1;level=auto|<n>;all_kappas=false;name=…;store=true`.
+//! Reply `reach/PlanReply`: the plan (path, level, log-probability, demonstrations and switches, the
+//! sequence of eq. 19, the fitted CMP) and the stored CMP's revision.
+//!
+//! The motion database is loaded from the database process once per build (its id from `motion/info`)
+//! and kept in memory, with each demonstration's exact first and last samples (the database's own
+//! sampling of its CMP), so a plan costs one search and two DMP fits.
+
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use database::sampling::sample_cmp;
+use database::store::{NewCmp, Provenance};
+use database::DbClient;
+use primitives::Cmp;
+use protocol::msg::robot::RobotInfo;
+use protocol::msg::ErrorReply;
+use protocol::query::{get_json, reply_error, reply_json, QueryError};
+use protocol::session::declare_alive;
+use protocol::zenoh::query::Query;
+use protocol::zenoh::Session;
+use protocol::Keys;
+use serde::{Deserialize, Serialize};
+
+use crate::plan::{DemonstrationEnds, Endpoint, LevelChoice, Plan, PlanRequest, Planner};
+
+pub mod schema {
+    pub const PLAN_REQUEST: &str = "reach/PlanRequest";
+    pub const PLAN_REPLY: &str = "reach/PlanReply";
+}
+
+/// Reply of `reach/planner/plan`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlanReply {
+    pub plan: Plan,
+    /// The motion database build the plan used.
+    pub build: i64,
+    /// Revision of the stored CMP (`None` with `store: false`).
+    pub revision: Option<i64>,
+    /// Whether joint limits were known (from the robot's info) to check `q` endpoints.
+    pub limits_checked: bool,
+    /// Wall time of loading (if the build changed), planning and storing [ms].
+    pub load_ms: f64,
+    pub plan_ms: f64,
+    pub store_ms: f64,
+}
+
+struct Loaded {
+    build: i64,
+    planner: Planner,
+}
+
+struct State {
+    session: Session,
+    keys: Keys,
+    db: DbClient,
+    loaded: tokio::sync::Mutex<Option<Loaded>>,
+}
+
+fn err(kind: &str, e: impl std::fmt::Display) -> ErrorReply {
+    ErrorReply::new(kind, e.to_string())
+}
+
+fn db_error(what: &str, e: QueryError) -> ErrorReply {
+    match e.remote() {
+        Some(r) if r.kind == "unavailable" => {
+            ErrorReply::new("unavailable", format!("{what}: {} (build it: reach/db/build/start)", r.error))
+        }
+        Some(r) => ErrorReply::new(&r.kind, format!("{what}: {}", r.error)),
+        None => ErrorReply::new("unavailable", format!("{what}: {e}")),
+    }
+}
+
+/// A request from the selector parameters (when there is no body).
+fn request_from_parameters(query: &Query) -> Result<PlanRequest, ErrorReply> {
+    let p = query.parameters();
+    let bad = |m: String| ErrorReply::new("bad_request", m);
+    let endpoint = |name: &str| -> Result<Endpoint, ErrorReply> {
+        let v = p.get(name).ok_or_else(|| {
+            bad(format!("missing `{name}`: give a body reach/PlanRequest or ?from=start:<demo>;to=final:<demo>;kappa=1"))
+        })?;
+        Endpoint::parse(v).map_err(bad)
+    };
+    let number = |name: &str, default: f64| -> Result<f64, ErrorReply> {
+        p.get(name)
+            .map_or(Ok(default), |v| v.parse().map_err(|_| bad(format!("{name} = {v:?} is not a number"))))
+    };
+    let flag = |name: &str, default: bool| {
+        matches!(p.get(name), Some("true" | "1")) || (default && p.get(name).is_none())
+    };
+    Ok(PlanRequest {
+        from: endpoint("from")?,
+        to: endpoint("to")?,
+        kappa: number("kappa", 1.0)?,
+        level: p.get("level").map_or(Ok(LevelChoice::Auto), |v| LevelChoice::parse(v).map_err(bad))?,
+        all_kappas: flag("all_kappas", false),
+        name: p.get("name").map(str::to_string),
+        store: flag("store", true),
+    })
+}
+
+impl State {
+    /// The planner for the newest build, loading it if the build changed.
+    async fn ensure_loaded(&self, slot: &mut Option<Loaded>) -> Result<f64, ErrorReply> {
+        let info = self.db.motion_info().await.map_err(|e| db_error("the motion database", e))?;
+        if slot.as_ref().is_some_and(|l| l.build == info.id) {
+            return Ok(0.0);
+        }
+        let t = Instant::now();
+        let db = self.db.motion_database().await.map_err(|e| db_error("loading the motion database", e))?;
+        let mut ends = BTreeMap::new();
+        for name in &info.demonstrations {
+            let rec = self.db.cmp(name).await.map_err(|e| db_error("loading a demonstration's CMP", e))?;
+            let cmp = Cmp::from_json(&rec.body.to_string()).map_err(|e| err("internal", e))?;
+            let d = sample_cmp(name, &cmp, db.parameters().sampling_interval_s, &[])
+                .map_err(|e| err("internal", e))?;
+            let dim = db.state_dimension();
+            let n = d.states.len() / dim;
+            ends.insert(
+                name.clone(),
+                DemonstrationEnds {
+                    start: d.states[..dim].to_vec(),
+                    last: d.states[(n - 1) * dim..].to_vec(),
+                },
+            );
+        }
+        let limits =
+            get_json::<(), RobotInfo>(&self.session, &self.keys.info(), None, Duration::from_millis(500))
+                .await
+                .ok()
+                .map(|i| i.limits.iter().map(|l| (l.lower, l.upper)).collect());
+        tracing::info!(
+            "loaded motion database build {} ({} levels, {} samples)",
+            info.id,
+            db.level_count(),
+            db.sample_count()
+        );
+        *slot = Some(Loaded { build: info.id, planner: Planner::new(db, ends, limits) });
+        Ok(t.elapsed().as_secs_f64() * 1e3)
+    }
+
+    async fn plan(self: &Arc<Self>, req: PlanRequest) -> Result<PlanReply, ErrorReply> {
+        let mut guard = self.loaded.lock().await;
+        let load_ms = self.ensure_loaded(&mut guard).await?;
+        let loaded = guard.as_mut().expect("loaded");
+        let t = Instant::now();
+        let plan =
+            tokio::task::block_in_place(|| loaded.planner.plan(&req)).map_err(|e| err(e.kind(), &e))?;
+        let plan_ms = t.elapsed().as_secs_f64() * 1e3;
+        let (build, limits_checked) = (loaded.build, loaded.planner.limits.is_some());
+        drop(guard);
+        let t = Instant::now();
+        let revision = if req.store {
+            let time_scales = plan.synthesized.torque_fits.iter().map(|(k, _)| *k).collect();
+            let rec = self
+                .db
+                .put_cmp(
+                    NewCmp {
+                        name: plan.name.clone(),
+                        provenance: Provenance::Synthesized {
+                            path: plan.path.iter().map(|n| serde_json::json!(n.id)).collect(),
+                            level: plan.level as u32,
+                            from: serde_json::to_value(&req.from).expect("serialises"),
+                            to: serde_json::to_value(&req.to).expect("serialises"),
+                        },
+                        body: plan.synthesized.cmp.clone(),
+                        time_scales,
+                        fit_report: serde_json::json!({
+                            "kinematic": plan.synthesized.kinematic_fit,
+                            "torque": plan.synthesized.torque_fits,
+                            "build": build,
+                            "log_probability": plan.log_probability,
+                        }),
+                    },
+                    true,
+                )
+                .await
+                .map_err(|e| db_error("storing the new CMP", e))?;
+            Some(rec.revision)
+        } else {
+            None
+        };
+        Ok(PlanReply {
+            plan,
+            build,
+            revision,
+            limits_checked,
+            load_ms,
+            plan_ms,
+            store_ms: t.elapsed().as_secs_f64() * 1e3,
+        })
+    }
+}
+
+/// Serve `reach/planner/plan` until `shutdown` resolves.
+pub async fn serve(
+    session: Session,
+    keys: Keys,
+    shutdown: impl std::future::Future<Output = ()>,
+) -> anyhow::Result<()> {
+    let state = Arc::new(State {
+        db: DbClient::new(&session, &keys),
+        session: session.clone(),
+        keys: keys.clone(),
+        loaded: tokio::sync::Mutex::new(None),
+    });
+    let key = keys.planner_plan();
+    let queryable =
+        session.declare_queryable(&key).await.map_err(|e| anyhow::anyhow!("declare {key}: {e}"))?;
+    let _alive = declare_alive(&session, &keys, "planner", "main").await?;
+    tracing::info!("planner serving {key}");
+    let task = tokio::spawn(async move {
+        while let Ok(query) = queryable.recv_async().await {
+            let state = state.clone();
+            tokio::spawn(async move {
+                let req = match query.payload() {
+                    Some(p) if !p.is_empty() => {
+                        protocol::codec::decode_json::<PlanRequest>(&p.to_bytes(), "PlanRequest")
+                            .map_err(|e| ErrorReply::new("bad_request", e.to_string()))
+                    }
+                    _ => request_from_parameters(&query),
+                };
+                match req {
+                    Ok(req) => match state.plan(req).await {
+                        Ok(r) => reply_json(&query, schema::PLAN_REPLY, &r).await,
+                        Err(e) => reply_error(&query, &e).await,
+                    },
+                    Err(e) => reply_error(&query, &e).await,
+                }
+            });
+        }
+    });
+    shutdown.await;
+    task.abort();
+    Ok(())
+}

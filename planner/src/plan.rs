@@ -1,0 +1,434 @@
+//! Planning one new movement (paper section III-B): resolve the endpoints on a level, find the most
+//! probable node path ([`crate::search`]), turn it into the sequence of eq. 19 and encode that sequence as
+//! a new CMP ([`crate::synthesis`]).
+
+use std::collections::BTreeMap;
+
+use database::motion_db::{Level, MotionDatabase};
+use serde::{Deserialize, Serialize};
+
+use crate::search::Search;
+use crate::synthesis::{synthesize, SequencePoint, Synthesized};
+
+/// Where a movement starts or ends.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Endpoint {
+    /// The first sample of a demonstration.
+    Start(String),
+    /// The last sample of a demonstration.
+    Final(String),
+    /// Any joint configuration [rad] (at rest): the nearest node of the level.
+    Q(Vec<f64>),
+}
+
+/// Which level to search.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LevelChoice {
+    /// The deepest level on which start and goal are connected (fine levels may disconnect them).
+    #[default]
+    Auto,
+    /// This level (1 = the root).
+    Number(usize),
+}
+
+impl Serialize for LevelChoice {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            LevelChoice::Auto => s.serialize_str("auto"),
+            LevelChoice::Number(n) => s.serialize_u64(*n as u64),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for LevelChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(usize),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(n) => Ok(LevelChoice::Number(n)),
+            Raw::Text(t) => LevelChoice::parse(&t).map_err(serde::de::Error::custom),
+        }
+    }
+}
+
+impl LevelChoice {
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "auto" => Ok(LevelChoice::Auto),
+            t => t
+                .parse()
+                .map(LevelChoice::Number)
+                .map_err(|_| format!("level = {t:?}: expected a level number (1 = root) or \"auto\"")),
+        }
+    }
+}
+
+/// What to plan.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanRequest {
+    pub from: Endpoint,
+    pub to: Endpoint,
+    /// The time multiplier whose torques and durations the sequence uses (default 1).
+    #[serde(default = "one")]
+    pub kappa: f64,
+    #[serde(default)]
+    pub level: LevelChoice,
+    /// Also fit torque DMPs for every other κ of the database (default: only `kappa`).
+    #[serde(default)]
+    pub all_kappas: bool,
+    /// Name of the new CMP (default `synth-<from>-<to>`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Store the new CMP in the database (default true; replaces one of the same name).
+    #[serde(default = "yes")]
+    pub store: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+impl Endpoint {
+    /// `start:NAME`, `final:NAME` or `q:q1,q2,…` (selector parameters).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text.split_once(':') {
+            Some(("start", n)) if !n.is_empty() => Ok(Endpoint::Start(n.into())),
+            Some(("final", n)) if !n.is_empty() => Ok(Endpoint::Final(n.into())),
+            Some(("q", list)) => list
+                .split(',')
+                .map(|x| x.trim().parse::<f64>().map_err(|_| format!("q: {x:?} is not a number")))
+                .collect::<Result<Vec<_>, _>>()
+                .map(Endpoint::Q),
+            _ => Err(format!(
+                "{text:?}: expected start:<demonstration>, final:<demonstration> or q:<q1>,<q2>,…"
+            )),
+        }
+    }
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// A node of the found path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathNode {
+    /// Index within the level.
+    pub index: usize,
+    /// Tree node id.
+    pub id: u32,
+    /// Demonstrations that visit the node.
+    pub demonstrations: Vec<String>,
+}
+
+/// Where the path leaves one demonstration for another.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Switch {
+    /// Position in the path of the first node not visited by `from`.
+    pub at: usize,
+    pub from: String,
+    pub to: String,
+}
+
+/// The planner's answer (without storage details).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub name: String,
+    pub level: usize,
+    /// Levels searched, deepest first.
+    pub levels_tried: Vec<usize>,
+    pub kappa: f64,
+    pub path: Vec<PathNode>,
+    /// log of the path's probability, Σ log P_kl.
+    pub log_probability: f64,
+    /// Demonstrations the path passes through, in order.
+    pub demonstrations: Vec<String>,
+    pub switches: Vec<Switch>,
+    /// Eq. 19 at `kappa`.
+    pub sequence: Vec<SequencePoint>,
+    pub synthesized: Synthesized,
+}
+
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PlanError {
+    #[error("{0}")]
+    BadRequest(String),
+    #[error("unknown demonstration {name:?} (the motion database holds: [{known}])")]
+    UnknownDemonstration { name: String, known: String },
+    #[error("kappa = {kappa} is not in the motion database (it has torques for: {known:?})")]
+    KappaNotInDatabase { kappa: f64, known: Vec<f64> },
+    #[error("joint {joint} = {value} rad is outside its limits [{lower}, {upper}]")]
+    OutsideLimits { joint: usize, value: f64, lower: f64, upper: f64 },
+    #[error("no path from {from} to {to} on any level (tried levels {deepest} down to 1)")]
+    NoPath { from: String, to: String, deepest: usize },
+    #[error("no path from {from} to {to} on level {level} (try \"level\": \"auto\")")]
+    NoPathOnLevel { from: String, to: String, level: usize },
+    #[error("level {level} does not exist: the motion database has levels 1..={levels}")]
+    NoSuchLevel { level: usize, levels: usize },
+    #[error("synthesizing the CMP: {0}")]
+    Synthesis(String),
+}
+
+impl PlanError {
+    /// The error-reply kind.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            PlanError::BadRequest(_) | PlanError::OutsideLimits { .. } | PlanError::NoSuchLevel { .. } => {
+                "bad_request"
+            }
+            PlanError::UnknownDemonstration { .. } => "unknown_id",
+            PlanError::KappaNotInDatabase { .. } => "not_learned",
+            PlanError::NoPath { .. } | PlanError::NoPathOnLevel { .. } => "no_path",
+            PlanError::Synthesis(_) => "failed",
+        }
+    }
+}
+
+/// A demonstration's exact first and last state vectors (eq. 16 layout), as the database sampled them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemonstrationEnds {
+    pub start: Vec<f64>,
+    pub last: Vec<f64>,
+}
+
+/// A loaded motion database and what planning needs besides it.
+pub struct Planner {
+    pub db: MotionDatabase,
+    /// Exact endpoints per demonstration name.
+    pub ends: BTreeMap<String, DemonstrationEnds>,
+    /// Joint limits [rad] (lower, upper), when known.
+    pub limits: Option<Vec<(f64, f64)>>,
+    search: Search,
+}
+
+impl Endpoint {
+    fn describe(&self) -> String {
+        match self {
+            Endpoint::Start(n) => format!("the start of {n}"),
+            Endpoint::Final(n) => format!("the end of {n}"),
+            Endpoint::Q(q) => format!("q = {q:?}"),
+        }
+    }
+    fn short(&self) -> String {
+        match self {
+            Endpoint::Start(n) => n.clone(),
+            Endpoint::Final(n) => n.clone(),
+            Endpoint::Q(_) => "q".into(),
+        }
+    }
+}
+
+impl Planner {
+    pub fn new(
+        db: MotionDatabase,
+        ends: BTreeMap<String, DemonstrationEnds>,
+        limits: Option<Vec<(f64, f64)>>,
+    ) -> Self {
+        Self { db, ends, limits, search: Search::default() }
+    }
+
+    fn known(&self) -> String {
+        self.db.demonstrations().iter().map(|d| d.name.clone()).collect::<Vec<_>>().join(", ")
+    }
+
+    /// Check an endpoint once (names, joint count, limits): (exact state, demonstration index).
+    fn check(&self, e: &Endpoint) -> Result<(Vec<f64>, Option<usize>), PlanError> {
+        match e {
+            Endpoint::Start(n) | Endpoint::Final(n) => {
+                let d = self
+                    .db
+                    .demonstration_index(n)
+                    .map_err(|_| PlanError::UnknownDemonstration { name: n.clone(), known: self.known() })?;
+                let ends = self.ends.get(n).ok_or_else(|| PlanError::UnknownDemonstration {
+                    name: n.clone(),
+                    known: self.known(),
+                })?;
+                let state = if matches!(e, Endpoint::Start(_)) { &ends.start } else { &ends.last };
+                Ok((state.clone(), Some(d)))
+            }
+            Endpoint::Q(q) => {
+                let dof = self.db.dof();
+                if q.len() != dof {
+                    return Err(PlanError::BadRequest(format!(
+                        "q has {} joints, the database {dof}",
+                        q.len()
+                    )));
+                }
+                if let Some(j) = q.iter().position(|x| !x.is_finite()) {
+                    return Err(PlanError::BadRequest(format!("q[{j}] = {} is not a finite number", q[j])));
+                }
+                if let Some(limits) = &self.limits {
+                    for (j, (&v, &(lower, upper))) in q.iter().zip(limits).enumerate() {
+                        if !(lower..=upper).contains(&v) {
+                            return Err(PlanError::OutsideLimits { joint: j, value: v, lower, upper });
+                        }
+                    }
+                }
+                Ok((q.iter().flat_map(|&x| [x, 0.0]).collect(), None))
+            }
+        }
+    }
+
+    fn node_on(
+        level: &Level<'_>,
+        e: &Endpoint,
+        state: &[f64],
+        demo: Option<usize>,
+    ) -> Result<usize, PlanError> {
+        let r = match (e, demo) {
+            (Endpoint::Start(_), Some(d)) => level.start_node(d),
+            (Endpoint::Final(_), Some(d)) => level.final_node(d),
+            _ => level.nearest_node(state).map(|n| n.index),
+        };
+        r.map_err(|e| PlanError::BadRequest(e.to_string()))
+    }
+
+    /// Plan `req` (see the module documentation). Deterministic.
+    pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, PlanError> {
+        if !(req.kappa.is_finite() && req.kappa > 0.0) {
+            return Err(PlanError::BadRequest(format!("kappa = {} must be a positive number", req.kappa)));
+        }
+        let kappa_index = self.db.time_scale_index(req.kappa).map_err(|_| PlanError::KappaNotInDatabase {
+            kappa: req.kappa,
+            known: self.db.time_scales().to_vec(),
+        })?;
+        let (from_state, from_demo) = self.check(&req.from)?;
+        let (to_state, to_demo) = self.check(&req.to)?;
+        let levels: Vec<usize> = match req.level {
+            LevelChoice::Auto => (1..=self.db.level_count()).rev().collect(),
+            LevelChoice::Number(n) if n >= 1 && n <= self.db.level_count() => vec![n],
+            LevelChoice::Number(n) => {
+                return Err(PlanError::NoSuchLevel { level: n, levels: self.db.level_count() })
+            }
+        };
+        let mut tried = Vec::new();
+        let mut found = None;
+        for &l in &levels {
+            tried.push(l);
+            let level = self.db.level(l).expect("level in range");
+            let start = Self::node_on(&level, &req.from, &from_state, from_demo)?;
+            let goal = Self::node_on(&level, &req.to, &to_state, to_demo)?;
+            if let Some(path) = self.search.shortest_path(&level, start, goal) {
+                found = Some((l, path));
+                break;
+            }
+        }
+        let Some((level_number, path)) = found else {
+            let (from, to) = (req.from.describe(), req.to.describe());
+            return Err(match req.level {
+                LevelChoice::Auto => PlanError::NoPath { from, to, deepest: self.db.level_count() },
+                LevelChoice::Number(level) => PlanError::NoPathOnLevel { from, to, level },
+            });
+        };
+        let level = self.db.level(level_number).expect("level in range");
+        let names = |idx: &[u32]| -> Vec<String> {
+            idx.iter().map(|&d| self.db.demonstrations()[d as usize].name.clone()).collect()
+        };
+        let nodes: Vec<PathNode> = path
+            .nodes
+            .iter()
+            .map(|&i| {
+                let n = level.node(i);
+                PathNode { index: i, id: n.id().0, demonstrations: names(n.demonstrations()) }
+            })
+            .collect();
+        let (demonstrations, switches) = follow(&nodes, &req.from, &req.to);
+
+        // Eq. 19: (x̄_1, τ̄_1, 0), (x̄_i, τ̄_i, t_{i-1} + (t_d(i-1) + t_d(i)) / 2), exact endpoints.
+        let kappas: Vec<(usize, f64)> = if req.all_kappas {
+            self.db.time_scales().iter().copied().enumerate().collect()
+        } else {
+            vec![(kappa_index, self.db.time_scales()[kappa_index])]
+        };
+        let mut sequence = Vec::with_capacity(nodes.len());
+        let mut t = 0.0;
+        for (i, &idx) in path.nodes.iter().enumerate() {
+            let node = level.node(idx);
+            if i > 0 {
+                let prev = level.node(path.nodes[i - 1]);
+                t += 0.5 * (prev.mean_duration_s_at(kappa_index) + node.mean_duration_s_at(kappa_index));
+            }
+            let state = if i == 0 {
+                from_state.clone()
+            } else if i + 1 == path.nodes.len() {
+                to_state.clone()
+            } else {
+                node.representative().to_vec()
+            };
+            sequence.push(SequencePoint {
+                state,
+                torques: kappas.iter().map(|&(k, _)| node.mean_torque_at(k).to_vec()).collect(),
+                time_s: t,
+            });
+        }
+        if path.nodes.len() == 1 {
+            // Start and goal in one node: the sequence is the two exact endpoints, one node duration apart.
+            let node = level.node(path.nodes[0]);
+            let mut last = sequence[0].clone();
+            last.state = to_state.clone();
+            last.time_s = node.mean_duration_s_at(kappa_index).max(0.1 * req.kappa);
+            sequence.push(last);
+        }
+        let kappa_values: Vec<f64> = kappas.iter().map(|&(_, k)| k).collect();
+        let synthesized = synthesize(&sequence, req.kappa, &kappa_values)
+            .map_err(|e| PlanError::Synthesis(e.to_string()))?;
+        Ok(Plan {
+            name: req
+                .name
+                .clone()
+                .unwrap_or_else(|| format!("synth-{}-{}", req.from.short(), req.to.short())),
+            level: level_number,
+            levels_tried: tried,
+            kappa: req.kappa,
+            path: nodes,
+            log_probability: -path.cost,
+            demonstrations,
+            switches,
+            sequence,
+            synthesized,
+        })
+    }
+}
+
+/// Which demonstrations the path follows and where it switches: stay on the current demonstration while
+/// the nodes are visited by it; at a node it does not visit, switch to one that does (preferring the goal's
+/// demonstration).
+fn follow(nodes: &[PathNode], from: &Endpoint, to: &Endpoint) -> (Vec<String>, Vec<Switch>) {
+    let goal_demo = match to {
+        Endpoint::Start(n) | Endpoint::Final(n) => Some(n.clone()),
+        Endpoint::Q(_) => None,
+    };
+    let pick = |n: &PathNode| -> Option<String> {
+        goal_demo
+            .clone()
+            .filter(|g| n.demonstrations.contains(g))
+            .or_else(|| n.demonstrations.first().cloned())
+    };
+    let mut current = match from {
+        Endpoint::Start(n) | Endpoint::Final(n) => Some(n.clone()),
+        Endpoint::Q(_) => nodes.first().and_then(pick),
+    };
+    let mut order: Vec<String> = current.iter().cloned().collect();
+    let mut switches = Vec::new();
+    for (i, n) in nodes.iter().enumerate() {
+        if current.as_ref().is_some_and(|c| n.demonstrations.contains(c)) {
+            continue;
+        }
+        if let Some(next) = pick(n) {
+            if let Some(c) = &current {
+                switches.push(Switch { at: i, from: c.clone(), to: next.clone() });
+            }
+            if !order.contains(&next) {
+                order.push(next.clone());
+            }
+            current = Some(next);
+        }
+    }
+    (order, switches)
+}

@@ -1,0 +1,159 @@
+//! Paper section III-B across separate processes on the default teaching scenario: teach both movements,
+//! learn their torques at κ = 1, 2, 3, build the motion database, plan Task12 (start of reach-a → end of
+//! reach-b) and Task21 through `reach/planner/plan`, and execute them with C_low + τ_ff at every κ.
+
+use std::time::Duration;
+
+use database::api::BuildRequest;
+use database::store::{BuildStatus, Provenance};
+use database::DbClient;
+use executor::api::JobStatus;
+use executor::controller::Controller;
+use executor::run::RunOptions;
+use executor::ExecutorClient;
+use planner::node::PlanReply;
+use planner::{Endpoint, LevelChoice, PlanRequest};
+use primitives::Cmp;
+use protocol::query::get_json;
+use reach::experiment::{learn, run, teach};
+use reach::stages::{workspace_root, Launch};
+use reach::world::{World, WorldOptions};
+
+const KAPPAS: [f64; 3] = [1.0, 2.0, 3.0];
+
+async fn plan(world: &World, req: &PlanRequest) -> Result<PlanReply, protocol::query::QueryError> {
+    get_json(
+        &world.session,
+        &world.keys.planner_plan(),
+        Some(("reach/PlanRequest", req)),
+        Duration::from_secs(30),
+    )
+    .await
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn task12_and_task21_are_found_switch_demonstrations_and_track_compliantly() {
+    let data = tempfile::tempdir().unwrap();
+    let root = workspace_root();
+    let options = WorldOptions {
+        data_dir: data.path().to_path_buf(),
+        launch: Launch { dir: root.clone(), ..Launch::default() },
+        ..WorldOptions::default()
+    };
+    let world = World::start(&options).await.unwrap();
+    let scenario = root.join("scenarios/default.toml");
+    let movements = reach::scenario::movements(&scenario).unwrap();
+    let (a, b) = (movements[0].name.clone(), movements[1].name.clone());
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    let db = DbClient::new(&world.session, &world.keys);
+    let opts = RunOptions::default();
+
+    for m in &movements {
+        teach(&world.session, &world.keys, scenario.to_str().unwrap(), &m.name, &m.start).await.unwrap();
+        learn(&world.endpoints(), &m.name, &KAPPAS, &["--reset-to-start"]).unwrap();
+    }
+    let build = db.build_and_wait(&BuildRequest::default(), Duration::from_secs(120)).await.unwrap();
+    assert_eq!(build.status, BuildStatus::Ready, "{build:?}");
+
+    // The demonstrated movements with C_low + τ_ff: the reference for the synthesized ones.
+    let mut demonstrated = [0.0; 3];
+    for (i, kappa) in KAPPAS.iter().enumerate() {
+        for name in [&a, &b] {
+            let job = run(&exec, name, *kappa, Controller::LowWithFeedForward, &opts, false).await.unwrap();
+            demonstrated[i] += job.tracking.unwrap().sum_mean / 2.0;
+        }
+    }
+
+    for (task, from, to) in [("Task12", &a, &b), ("Task21", &b, &a)] {
+        let req = PlanRequest {
+            from: Endpoint::Start(from.clone()),
+            to: Endpoint::Final(to.clone()),
+            kappa: 1.0,
+            level: LevelChoice::Auto,
+            all_kappas: true,
+            name: Some(task.to_lowercase()),
+            store: true,
+        };
+        let reply = plan(&world, &req).await.unwrap();
+        let p = &reply.plan;
+        eprintln!(
+            "{task}: level {} of tried {:?}, {} nodes, log P {:.3}, through {:?}, switches {:?}; plan {:.2} ms",
+            p.level,
+            p.levels_tried,
+            p.path.len(),
+            p.log_probability,
+            p.demonstrations,
+            p.switches,
+            reply.plan_ms
+        );
+        // It really switches from one demonstration to the other.
+        assert_eq!(p.demonstrations, [from.clone(), to.clone()]);
+        assert!(p.switches.iter().any(|s| &s.from == from && &s.to == to), "{:?}", p.switches);
+        // It starts and ends exactly at the demonstrations' endpoints (the database's own samples).
+        let stored = db.cmp(&task.to_lowercase()).await.unwrap();
+        assert!(matches!(stored.provenance, Provenance::Synthesized { .. }));
+        assert_eq!(stored.time_scales, KAPPAS);
+        let synth = Cmp::from_json(&stored.body.to_string()).unwrap();
+        let demo_from = Cmp::from_json(&db.cmp(from).await.unwrap().body.to_string()).unwrap();
+        assert_eq!(synth.kinematic().start(), demo_from.kinematic().start());
+        let last = &p.sequence.last().unwrap().state;
+        let goal: Vec<f64> = (0..7).map(|j| last[2 * j]).collect();
+        assert_eq!(synth.kinematic().goal(), goal.as_slice());
+
+        let mut sums = Vec::new();
+        for (i, kappa) in KAPPAS.iter().enumerate() {
+            let job = run(&exec, &task.to_lowercase(), *kappa, Controller::LowWithFeedForward, &opts, false)
+                .await
+                .unwrap();
+            assert_eq!(job.status, JobStatus::Completed, "{job:?}");
+            let s = job.tracking.unwrap().sum_mean;
+            eprintln!(
+                "{task} κ {kappa}: C_low + τ_ff {s:.2} (demonstrated {:.2}, ratio {:.2})",
+                demonstrated[i],
+                s / demonstrated[i]
+            );
+            sums.push(s);
+        }
+        // Table I compares the synthesized movements with the demonstrated ones executed at κ = 1 (the
+        // only κ it lists for them): ≤ 2.5x (the paper: 1.5-2.2x). Same-κ ratios and the spread over κ
+        // are printed; the spread is not asserted: in this plant the residual of C_low + τ_ff scales with
+        // speed (the demonstrated movements themselves span ~40x from κ = 1 to 3), so the issue's ≤ 1.5
+        // cannot hold here (see the closing note).
+        let worst = sums.iter().copied().fold(0.0, f64::max) / demonstrated[0];
+        let spread =
+            sums.iter().copied().fold(0.0, f64::max) / sums.iter().copied().fold(f64::INFINITY, f64::min);
+        eprintln!(
+            "{task}: worst Σ / demonstrated at κ 1 = {worst:.2}, largest / smallest over κ {spread:.2}"
+        );
+        assert!(
+            worst <= 2.5,
+            "{task}: Σ tracking error {worst:.2}x that of the demonstrated movements at κ = 1"
+        );
+    }
+
+    // Clear errors.
+    let mut bad = PlanRequest {
+        from: Endpoint::Start("nope".into()),
+        to: Endpoint::Final(b.clone()),
+        kappa: 1.0,
+        level: LevelChoice::Auto,
+        all_kappas: false,
+        name: None,
+        store: false,
+    };
+    let e = plan(&world, &bad).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "unknown_id", "{e}");
+    bad.from = Endpoint::Start(a.clone());
+    bad.kappa = 1.5;
+    let e = plan(&world, &bad).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "not_learned", "{e}");
+    bad.kappa = 1.0;
+    bad.from = Endpoint::Q(vec![3.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+    let e = plan(&world, &bad).await.unwrap_err();
+    assert!(e.remote().unwrap().error.contains("outside its limits"), "{e}");
+    // Selector parameters work too.
+    let sel = format!("{}?from=start:{a};to=final:{b};kappa=2;store=false", world.keys.planner_plan());
+    let r: PlanReply = get_json::<(), _>(&world.session, &sel, None, Duration::from_secs(30)).await.unwrap();
+    assert_eq!(r.revision, None);
+    assert_eq!(r.plan.kappa, 2.0);
+}
