@@ -41,9 +41,6 @@ async fn main() -> anyhow::Result<()> {
         auto_rebuild: !cli.no_auto_rebuild,
         rebuild_debounce: Duration::from_millis(cli.rebuild_debounce_ms),
     };
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-        tracing::info!("Ctrl-C: stopping");
-    };
+    let ctrl_c = protocol::cli::ctrl_c();
     node::serve(session, keys, options, ctrl_c).await
 }

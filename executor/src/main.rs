@@ -57,9 +57,6 @@ async fn main() -> anyhow::Result<()> {
         live_rate_hz: args.live_rate,
         ..NodeOptions::default()
     };
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-        tracing::info!("Ctrl-C: stopping");
-    };
+    let ctrl_c = protocol::cli::ctrl_c();
     node::serve(session, keys, options, ctrl_c).await
 }

@@ -18,7 +18,7 @@ use primitives::Cmp;
 use protocol::codec::{cdr_encoding, encode_cdr, CdrWriter};
 use protocol::msg::executor::TrackingSample;
 use protocol::msg::ErrorReply;
-use protocol::query::{query_body, reply_error, reply_json, QueryError};
+use protocol::query::{query_body, reply_result, QueryError};
 use protocol::robot_client::RobotClient;
 use protocol::session::declare_alive;
 use protocol::zenoh::query::Query;
@@ -355,13 +355,6 @@ fn unknown_job(id: u64) -> ErrorReply {
     ErrorReply::new("unknown_id", format!("no job {id} (jobs are kept in memory while the executor runs)"))
 }
 
-async fn answer<T: serde::Serialize>(query: &Query, schema: &str, r: Result<T, ErrorReply>) {
-    match r {
-        Ok(v) => reply_json(query, schema, &v).await,
-        Err(e) => reply_error(query, &e).await,
-    }
-}
-
 /// Serve the executor's keys until `shutdown` resolves; a run in progress is cancelled (the arm is left in
 /// hold) and recorded before returning.
 pub async fn serve(
@@ -411,7 +404,7 @@ pub async fn serve(
                     Ok(req) => e.start(req).await,
                     Err(err) => Err(err),
                 };
-                answer(&query, schema::RUN_JOB, r).await;
+                reply_result(&query, schema::RUN_JOB, r).await;
             });
         }
     });
@@ -419,14 +412,14 @@ pub async fn serve(
     let status_task = tokio::spawn(async move {
         while let Ok(query) = status_q.recv_async().await {
             let r = e.status(&query);
-            answer(&query, schema::RUN_JOB, r).await;
+            reply_result(&query, schema::RUN_JOB, r).await;
         }
     });
     let e = ex.clone();
     let cancel_task = tokio::spawn(async move {
         while let Ok(query) = cancel_q.recv_async().await {
             let r = e.cancel(&query);
-            answer(&query, schema::RUN_JOB, r).await;
+            reply_result(&query, schema::RUN_JOB, r).await;
         }
     });
     let e = ex.clone();

@@ -29,9 +29,6 @@ async fn main() -> anyhow::Result<()> {
     let Command::Run { zenoh } = Cli::parse().command;
     let keys = zenoh.keys()?;
     let session = protocol::session::open(&zenoh).await?;
-    let ctrl_c = async {
-        let _ = tokio::signal::ctrl_c().await;
-        tracing::info!("Ctrl-C: stopping");
-    };
+    let ctrl_c = protocol::cli::ctrl_c();
     planner::node::serve(session, keys, ctrl_c).await
 }

@@ -17,7 +17,7 @@ use database::DbClient;
 use primitives::Cmp;
 use protocol::msg::robot::RobotInfo;
 use protocol::msg::ErrorReply;
-use protocol::query::{get_json, reply_error, reply_json, QueryError};
+use protocol::query::{get_json, reply_result, QueryError};
 use protocol::session::declare_alive;
 use protocol::zenoh::query::Query;
 use protocol::zenoh::Session;
@@ -222,13 +222,11 @@ pub async fn serve(
                     }
                     _ => request_from_parameters(&query),
                 };
-                match req {
-                    Ok(req) => match state.plan(req).await {
-                        Ok(r) => reply_json(&query, schema::PLAN_REPLY, &r).await,
-                        Err(e) => reply_error(&query, &e).await,
-                    },
-                    Err(e) => reply_error(&query, &e).await,
-                }
+                let result = match req {
+                    Ok(req) => state.plan(req).await,
+                    Err(e) => Err(e),
+                };
+                reply_result(&query, schema::PLAN_REPLY, result).await;
             });
         }
     });

@@ -124,10 +124,7 @@ async fn main() -> anyhow::Result<()> {
                 instance: keys.robot().to_string(),
             };
             let session = protocol::session::open(&args.zenoh).await?;
-            let ctrl_c = async {
-                let _ = tokio::signal::ctrl_c().await;
-                tracing::info!("Ctrl-C: stopping");
-            };
+            let ctrl_c = protocol::cli::ctrl_c();
             node::serve(session, keys, plant, options, ctrl_c).await?;
             Ok(())
         }
@@ -164,10 +161,7 @@ async fn main() -> anyhow::Result<()> {
                     scenario: args.scenario,
                     connect_timeout: Duration::from_secs_f64(args.connect_timeout),
                 };
-                let ctrl_c = async {
-                    let _ = tokio::signal::ctrl_c().await;
-                    tracing::info!("Ctrl-C: stopping");
-                };
+                let ctrl_c = protocol::cli::ctrl_c();
                 plant_sim::human::node::serve(session, keys, options, ctrl_c).await
             }
         },

@@ -96,6 +96,12 @@ impl CommonArgs {
     }
 }
 
+/// Resolves on Ctrl-C (SIGINT): every binary's shutdown signal for its node's `serve`.
+pub async fn ctrl_c() {
+    let _ = tokio::signal::ctrl_c().await;
+    tracing::info!("Ctrl-C: stopping");
+}
+
 /// Logging for every binary: `RUST_LOG` filters (default `info`, zenoh itself at `warn`), to stderr.
 pub fn init_tracing() {
     use tracing_subscriber::EnvFilter;

@@ -96,6 +96,14 @@ pub async fn reply_error(query: &Query, err: &ErrorReply) {
     }
 }
 
+/// Reply to `query` with `result`: the value as JSON under `schema`, or the error.
+pub async fn reply_result<T: Serialize>(query: &Query, schema: &str, result: Result<T, ErrorReply>) {
+    match result {
+        Ok(v) => reply_json(query, schema, &v).await,
+        Err(e) => reply_error(query, &e).await,
+    }
+}
+
 /// Decode a query's JSON body as `T`; an absent body gives `T::default()`.
 pub fn query_body<T: DeserializeOwned + Default>(
     query: &Query,

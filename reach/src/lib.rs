@@ -5,6 +5,8 @@
 //! - [`experiment`]: teach, learn, run — the steps of the paper, over zenoh.
 
 pub mod experiment;
+pub mod paper;
+pub mod report;
 pub mod scenario;
 pub mod stages;
 pub mod world;

@@ -83,10 +83,7 @@ async fn main() -> anyhow::Result<()> {
                 connect_timeout: Duration::from_secs_f64(args.connect_timeout),
                 ..RecorderOptions::default()
             };
-            let ctrl_c = async {
-                let _ = tokio::signal::ctrl_c().await;
-                tracing::info!("Ctrl-C: stopping");
-            };
+            let ctrl_c = protocol::cli::ctrl_c();
             node::serve(session, keys, options, ctrl_c).await
         }
         Command::Import(args) => {

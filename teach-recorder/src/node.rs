@@ -14,10 +14,9 @@ use std::time::{Duration, Instant};
 use database::DbClient;
 use protocol::msg::robot::{RobotMode, RobotState};
 use protocol::msg::ErrorReply;
-use protocol::query::{query_body, reply_error, reply_json, QueryError};
+use protocol::query::{query_body, reply_json, reply_result, QueryError};
 use protocol::robot_client::RobotClient;
 use protocol::session::declare_alive;
-use protocol::zenoh::query::Query;
 use protocol::zenoh::Session;
 use protocol::Keys;
 use serde::{Deserialize, Serialize};
@@ -320,13 +319,6 @@ pub async fn store(
     Ok(fin.stats.clone())
 }
 
-async fn answer<T: Serialize>(query: &Query, schema: &str, r: Result<T, ErrorReply>) {
-    match r {
-        Ok(v) => reply_json(query, schema, &v).await,
-        Err(e) => reply_error(query, &e).await,
-    }
-}
-
 /// Serve the recorder's keys until `shutdown` resolves. A recording in progress at shutdown is stopped
 /// and finalized (written to MCAP, stored if possible), so Ctrl-C loses nothing.
 pub async fn serve(
@@ -369,7 +361,7 @@ pub async fn serve(
                     Ok(req) => r.start(req).await,
                     Err(e) => Err(e),
                 };
-                answer(&query, schema::STARTED, result).await;
+                reply_result(&query, schema::STARTED, result).await;
             });
         }
     });
@@ -377,7 +369,7 @@ pub async fn serve(
     let stop_task = tokio::spawn(async move {
         while let Ok(query) = stop_q.recv_async().await {
             let r = r.clone();
-            tokio::spawn(async move { answer(&query, schema::STATS, r.stop().await).await });
+            tokio::spawn(async move { reply_result(&query, schema::STATS, r.stop().await).await });
         }
     });
     let r = recorder.clone();

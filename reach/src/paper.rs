@@ -1,0 +1,208 @@
+//! `reach paper`: the paper's experiment end to end over the running stages — teach the scenario's first
+//! two movements (Task1, Task2), learn their torques at every κ, evaluate them with C_high, C_low and
+//! C_low + τ_ff (Table I's upper half), build the motion database, plan Task12 and Task21, execute them
+//! with C_low + τ_ff at every κ (the lower half), and check the ratios the issues ask for.
+
+use std::path::PathBuf;
+use std::time::Duration;
+
+use database::api::BuildRequest;
+use database::store::BuildStatus;
+use database::DbClient;
+use executor::api::{JobStatus, RunJob};
+use executor::controller::Controller;
+use executor::run::RunOptions;
+use executor::ExecutorClient;
+use planner::node::PlanReply;
+use planner::{Endpoint, LevelChoice, PlanRequest};
+use protocol::query::get_json;
+use serde::Serialize;
+
+use crate::experiment::{learn, run, teach};
+use crate::report::Row;
+use crate::world::World;
+
+/// What `reach paper` does.
+#[derive(Clone, Debug)]
+pub struct PaperOptions {
+    pub scenario: PathBuf,
+    pub kappas: Vec<f64>,
+    pub out: PathBuf,
+}
+
+/// One acceptance check of the report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Check {
+    pub what: String,
+    pub value: f64,
+    pub bound: String,
+    pub ok: bool,
+}
+
+/// What the experiment produced.
+pub struct PaperResult {
+    pub rows: Vec<Row>,
+    pub checks: Vec<Check>,
+    pub plans: Vec<(String, PlanReply)>,
+}
+
+fn tracked(job: RunJob, what: &str) -> Result<RunJob, String> {
+    match job.status {
+        JobStatus::Completed => Ok(job),
+        s => Err(format!("{what}: the run ended {s:?}: {:?} {:?}", job.outcome, job.error)),
+    }
+}
+
+/// Run the experiment on `world`; `progress` is told each step.
+pub async fn run_paper(
+    world: &World,
+    o: &PaperOptions,
+    mut progress: impl FnMut(&str),
+) -> Result<PaperResult, String> {
+    let scenario = o.scenario.to_str().ok_or("the scenario path is not UTF-8")?;
+    let movements = crate::scenario::movements(&o.scenario)?;
+    if movements.len() < 2 {
+        return Err(format!("{scenario} has {} movements; the experiment needs two", movements.len()));
+    }
+    let movements = &movements[..2];
+    let tasks = ["Task1", "Task2"];
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    let db = DbClient::new(&world.session, &world.keys);
+    let opts = RunOptions::default();
+    let steps = 2 * 2 + 2 * (2 + o.kappas.len()) + 1 + 2 * (1 + o.kappas.len());
+    let mut step = 0;
+    let mut tell = |what: String| {
+        step += 1;
+        progress(&format!("[{step:>2}/{steps}] {what}"));
+    };
+    for m in movements {
+        tell(format!("teaching {} (simulated human guiding the arm)", m.name));
+        teach(&world.session, &world.keys, scenario, &m.name, &m.start).await?;
+    }
+    for m in movements {
+        tell(format!("learning the torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas));
+        learn(&world.endpoints(), &m.name, &o.kappas, &["--reset-to-start"])?;
+    }
+    let mut rows = Vec::new();
+    let mut checks = Vec::new();
+    let mut demonstrated_ff = Vec::new();
+    for (m, task) in movements.iter().zip(tasks) {
+        let mut sums = [0.0; 3];
+        for (i, c) in [Controller::High, Controller::Low].into_iter().enumerate() {
+            tell(format!("{task} ({}) with {} at κ = 1", m.name, c.as_str()));
+            let job = tracked(run(&exec, &m.name, 1.0, c, &opts, false).await?, task)?;
+            let t = job.tracking.expect("completed runs have statistics");
+            sums[i] = t.sum_mean;
+            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa: 1.0, tracking: t });
+        }
+        for &kappa in &o.kappas {
+            tell(format!("{task} ({}) with C_low+tau_ff at κ = {kappa}", m.name));
+            let c = Controller::LowWithFeedForward;
+            let job = tracked(run(&exec, &m.name, kappa, c, &opts, false).await?, task)?;
+            let t = job.tracking.expect("completed runs have statistics");
+            if kappa == 1.0 {
+                sums[2] = t.sum_mean;
+                demonstrated_ff.push(t.sum_mean);
+            }
+            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
+        }
+        checks.push(Check {
+            what: format!("{task}: Σ C_low / Σ C_high"),
+            value: sums[1] / sums[0],
+            bound: "≥ 20".into(),
+            ok: sums[1] >= 20.0 * sums[0],
+        });
+        checks.push(Check {
+            what: format!("{task}: Σ C_low / Σ (C_low + τ_ff) at κ = 1"),
+            value: sums[1] / sums[2],
+            bound: "≥ 8".into(),
+            ok: sums[1] >= 8.0 * sums[2],
+        });
+    }
+    tell("building the motion database".into());
+    let build = db
+        .build_and_wait(&BuildRequest::default(), Duration::from_secs(600))
+        .await
+        .map_err(|e| format!("building the motion database: {e}"))?;
+    if build.status != BuildStatus::Ready {
+        return Err(format!("the motion database build failed: {:?}", build.error));
+    }
+    let reference = demonstrated_ff.iter().sum::<f64>() / demonstrated_ff.len().max(1) as f64;
+    let mut plans = Vec::new();
+    for (task, from, to) in
+        [("Task12", &movements[0], &movements[1]), ("Task21", &movements[1], &movements[0])]
+    {
+        tell(format!("planning {task}: start of {} → end of {}", from.name, to.name));
+        let req = PlanRequest {
+            from: Endpoint::Start(from.name.clone()),
+            to: Endpoint::Final(to.name.clone()),
+            kappa: 1.0,
+            level: LevelChoice::Auto,
+            all_kappas: true,
+            name: Some(task.to_lowercase()),
+            store: true,
+        };
+        let reply: PlanReply = get_json(
+            &world.session,
+            &world.keys.planner_plan(),
+            Some(("reach/PlanRequest", &req)),
+            Duration::from_secs(60),
+        )
+        .await
+        .map_err(|e| format!("planning {task}: {e}"))?;
+        let mut sums = Vec::new();
+        for &kappa in &o.kappas {
+            tell(format!("{task} with C_low+tau_ff at κ = {kappa}"));
+            let c = Controller::LowWithFeedForward;
+            let job = tracked(run(&exec, &task.to_lowercase(), kappa, c, &opts, false).await?, task)?;
+            let t = job.tracking.expect("completed runs have statistics");
+            sums.push(t.sum_mean);
+            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
+        }
+        let worst = sums.iter().copied().fold(0.0, f64::max);
+        let least = sums.iter().copied().fold(f64::INFINITY, f64::min);
+        checks.push(Check {
+            what: format!("{task}: worst Σ / Σ of the demonstrated movements (C_low + τ_ff, κ = 1)"),
+            value: worst / reference,
+            bound: "≤ 2.5".into(),
+            ok: worst <= 2.5 * reference,
+        });
+        checks.push(Check {
+            what: format!("{task}: largest / smallest Σ over κ"),
+            value: worst / least,
+            bound: "≤ 1.5".into(),
+            ok: worst <= 1.5 * least,
+        });
+        plans.push((task.to_string(), reply));
+    }
+    Ok(PaperResult { rows, checks, plans })
+}
+
+/// The summary above Table I in the report (and on the terminal).
+pub fn summary(result: &PaperResult) -> String {
+    let mut s = String::from("| check | value | bound | |\n|---|---|---|---|\n");
+    for c in &result.checks {
+        s += &format!(
+            "| {} | {:.2} | {} | {} |\n",
+            c.what,
+            c.value,
+            c.bound,
+            if c.ok { "ok" } else { "**not met**" }
+        );
+    }
+    s += "\n";
+    for (task, r) in &result.plans {
+        let p = &r.plan;
+        s += &format!(
+            "- {task}: level {} (tried {:?}), {} nodes, log P = {:.2}, follows {:?}, switches {}, {:.1} s at κ = 1\n",
+            p.level,
+            p.levels_tried,
+            p.path.len(),
+            p.log_probability,
+            p.demonstrations,
+            p.switches.iter().map(|w| format!("{} → {} at node {}", w.from, w.to, w.at)).collect::<Vec<_>>().join(", "),
+            p.synthesized.duration_s
+        );
+    }
+    s
+}
