@@ -35,6 +35,9 @@ async fn status(world: &World) -> ModeStatus {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
+    // Flush pending disk writes first: right after a build, the kernel writing back gigabytes of fresh
+    // binaries took the VM's cores in bursts (2.5 % of the periods stale instead of 0.2-0.4 %).
+    let _ = std::process::Command::new("sync").status();
     let data = tempfile::tempdir().unwrap();
     let options = WorldOptions {
         data_dir: data.path().to_path_buf(),
