@@ -6,6 +6,7 @@
 
 pub mod experiment;
 pub mod paper;
+pub mod record;
 pub mod report;
 pub mod scenario;
 pub mod stages;

@@ -56,6 +56,18 @@ enum Command {
         #[arg(long, value_delimiter = ',', default_value = "1,2,3", value_name = "K")]
         kappa: Vec<f64>,
     },
+    /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
+    /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens).
+    Record {
+        #[command(flatten)]
+        zenoh: protocol::CommonArgs,
+        /// The MCAP file to write.
+        #[arg(long, value_name = "FILE.mcap")]
+        out: PathBuf,
+        /// Stop after this many seconds.
+        #[arg(long, value_name = "S")]
+        duration: Option<f64>,
+    },
 }
 
 async fn start(args: &WorldArgs) -> anyhow::Result<World> {
@@ -95,6 +107,36 @@ async fn main() -> anyhow::Result<()> {
             }
             protocol::cli::ctrl_c().await;
             drop(world);
+            Ok(())
+        }
+        Command::Record { mut zenoh, out, duration } => {
+            if zenoh.connect.is_empty() && zenoh.listen.is_empty() {
+                zenoh.connect.push("tcp/127.0.0.1:7447".into());
+            }
+            if let Some(d) = duration {
+                anyhow::ensure!(
+                    d.is_finite() && d > 0.0,
+                    "--duration must be a positive number of seconds, got {d}"
+                );
+            }
+            let keys = zenoh.keys()?;
+            let session = protocol::session::open(&zenoh).await?;
+            let stop = async move {
+                match duration {
+                    Some(d) => {
+                        tokio::select! {
+                            _ = tokio::time::sleep(std::time::Duration::from_secs_f64(d)) => {}
+                            _ = protocol::cli::ctrl_c() => {}
+                        }
+                    }
+                    None => protocol::cli::ctrl_c().await,
+                }
+            };
+            eprintln!("recording {} into {}", keys.everything(), out.display());
+            let report = reach::record::record(&session, &keys.everything(), &out, stop)
+                .await
+                .map_err(anyhow::Error::msg)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(())
         }
         Command::Paper { world: args, out, scenario, kappa } => {

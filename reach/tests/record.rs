@@ -1,0 +1,100 @@
+//! `reach::record` (what `reach record` runs): every publication under reach/** during a run goes into one
+//! MCAP file, one channel per key, each with its schema.
+
+use std::time::Duration;
+
+use database::store::{NewCmp, NewDemonstration, Provenance};
+use database::DbClient;
+use executor::controller::Controller;
+use executor::run::RunOptions;
+use executor::ExecutorClient;
+use primitives::{Cmp, Dmp, DmpConfig, Regression};
+use protocol::recording::McapFile;
+use reach::experiment::run;
+use reach::stages::{workspace_root, Launch};
+use reach::world::{World, WorldOptions};
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_is_recorded_with_a_schema_on_every_channel() {
+    let data = tempfile::tempdir().unwrap();
+    let options = WorldOptions {
+        data_dir: data.path().to_path_buf(),
+        launch: Launch { dir: workspace_root(), ..Launch::default() },
+        ..WorldOptions::default()
+    };
+    let world = World::start(&options).await.unwrap();
+    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
+    let times: Vec<f64> = (0..=200).map(|i| i as f64 * 0.01).collect();
+    let q: Vec<Vec<f64>> = times
+        .iter()
+        .map(|t| {
+            let s = t / 2.0;
+            let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
+            a.iter().zip(&b).map(|(x, y)| x + (y - x) * p).collect()
+        })
+        .collect();
+    let dmp = Dmp::fit(&times, &q, &DmpConfig::default(), Regression::default()).unwrap().0;
+    let db = DbClient::new(&world.session, &world.keys);
+    let demo = NewDemonstration {
+        name: "short".into(),
+        metadata: serde_json::json!({}),
+        recording: None,
+        kinematic_dmp: serde_json::to_value(&dmp).unwrap(),
+    };
+    db.put_demonstration(demo, true).await.unwrap();
+    let cmp = NewCmp {
+        name: "short".into(),
+        provenance: Provenance::Demonstrated { demonstration: "short".into() },
+        body: serde_json::to_value(Cmp::new(dmp)).unwrap(),
+        time_scales: vec![],
+        fit_report: serde_json::json!({}),
+    };
+    db.put_cmp(cmp, true).await.unwrap();
+
+    let path = data.path().join("all.mcap");
+    let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
+    let (session, key, p) = (world.session.clone(), world.keys.everything(), path.clone());
+    let recorder = tokio::spawn(async move {
+        reach::record::record(&session, &key, &p, async {
+            let _ = stop_rx.await;
+        })
+        .await
+    });
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    let job = run(&exec, "short", 1.0, Controller::High, &RunOptions::default(), false).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(200)).await;
+    stop_tx.send(()).unwrap();
+    let report = recorder.await.unwrap().unwrap();
+    eprintln!("{report:?}");
+    assert!(job.tracking.is_some());
+
+    let file = McapFile::open(&path).unwrap();
+    let channels = file.channels().unwrap();
+    let schema_of = |topic: &str| {
+        channels.iter().find(|c| c.topic == topic).and_then(|c| c.schema_name.clone()).unwrap_or_default()
+    };
+    assert_eq!(schema_of(&world.keys.state()), "reach_msgs/msg/RobotState");
+    assert_eq!(schema_of(&world.keys.command()), "reach_msgs/msg/RobotCommand");
+    assert_eq!(schema_of(&world.keys.executor("tracking")), "reach_msgs/msg/TrackingSample");
+    assert!(channels.iter().all(|c| c.schema_name.is_some()), "{channels:?}");
+    // Every robot state of the 2 s run (lockstep, one per period) and its commands.
+    let states = file.messages(&world.keys.state()).unwrap().len();
+    let commands = file.messages(&world.keys.command()).unwrap().len();
+    assert!(states >= 2000 && commands >= 2000, "{states} states, {commands} commands");
+    assert_eq!(report.skipped, 0, "{report:?}");
+
+    // The independent reader (Python `mcap` + `mcap-ros2-support`) decodes every message of every channel.
+    let script = workspace_root().join("plant-sim/tests/python/check_mcap.py");
+    let out =
+        std::process::Command::new("python3").arg(script).arg(&path).output().expect(
+            "python3 with mcap and mcap-ros2-support is required: pip install -r .ci/requirements.txt",
+        );
+    assert!(out.status.success(), "check_mcap.py: {}", String::from_utf8_lossy(&out.stderr));
+    let seen: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for c in seen["channels"].as_array().unwrap() {
+        let ours = channels.iter().find(|x| x.topic == c["topic"].as_str().unwrap()).unwrap();
+        assert_eq!(c["decoded"].as_u64().unwrap() as usize, ours.messages, "{c}");
+        assert!(c["schema_bytes"].as_u64().unwrap() > 0, "{c}");
+    }
+}
