@@ -3,6 +3,8 @@
 //! kind, compliance under a push, runs recorded and retrievable, aborted runs stored with their reason,
 //! and clear errors.
 
+mod support;
+
 use std::time::Duration;
 
 use database::store::RunOutcome;
@@ -13,8 +15,7 @@ use executor::run::{Push, RunOptions, RunSamples};
 use executor::ExecutorClient;
 use protocol::recording::McapFile;
 use reach::experiment::{learn, run, teach};
-use reach::stages::{workspace_root, Launch};
-use reach::world::{World, WorldOptions};
+use reach::stages::workspace_root;
 
 const KAPPAS: [f64; 3] = [1.0, 2.0, 3.0];
 
@@ -32,15 +33,8 @@ fn deflection(a: &RunSamples, b: &RunSamples) -> Vec<f64> {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn table_one_upper_half_compliance_recording_and_errors() {
-    let data = tempfile::tempdir().unwrap();
-    let root = workspace_root();
-    let options = WorldOptions {
-        data_dir: data.path().to_path_buf(),
-        launch: Launch { dir: root.clone(), ..Launch::default() },
-        ..WorldOptions::default()
-    };
-    let mut world = World::start(&options).await.unwrap();
-    let scenario = root.join("scenarios/default.toml");
+    let (mut world, data) = support::world(&[]).await;
+    let scenario = workspace_root().join("scenarios/default.toml");
     let movements = reach::scenario::movements(&scenario).unwrap();
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let db = DbClient::new(&world.session, &world.keys);

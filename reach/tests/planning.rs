@@ -2,6 +2,8 @@
 //! learn their torques at κ = 1, 2, 3, build the motion database, plan Task12 (start of reach-a → end of
 //! reach-b) and Task21 through `reach/planner/plan`, and execute them with C_low + τ_ff at every κ.
 
+mod support;
+
 use std::time::Duration;
 
 use database::api::BuildRequest;
@@ -16,8 +18,8 @@ use planner::{Endpoint, LevelChoice, PlanRequest};
 use primitives::Cmp;
 use protocol::query::get_json;
 use reach::experiment::{learn, run, teach};
-use reach::stages::{workspace_root, Launch};
-use reach::world::{World, WorldOptions};
+use reach::stages::workspace_root;
+use reach::world::World;
 
 const KAPPAS: [f64; 3] = [1.0, 2.0, 3.0];
 
@@ -33,15 +35,8 @@ async fn plan(world: &World, req: &PlanRequest) -> Result<PlanReply, protocol::q
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn task12_and_task21_are_found_switch_demonstrations_and_track_compliantly() {
-    let data = tempfile::tempdir().unwrap();
-    let root = workspace_root();
-    let options = WorldOptions {
-        data_dir: data.path().to_path_buf(),
-        launch: Launch { dir: root.clone(), ..Launch::default() },
-        ..WorldOptions::default()
-    };
-    let world = World::start(&options).await.unwrap();
-    let scenario = root.join("scenarios/default.toml");
+    let (world, _data) = support::world(&[]).await;
+    let scenario = workspace_root().join("scenarios/default.toml");
     let movements = reach::scenario::movements(&scenario).unwrap();
     let (a, b) = (movements[0].name.clone(), movements[1].name.clone());
     let exec = ExecutorClient::new(&world.session, &world.keys);

@@ -8,20 +8,18 @@
 //! disk writes first did not help) — docs/BENCHMARKS.md. The target is not met here; this test guards
 //! against regressions (a stalled loop, a blocking client) with a bound of 5 %, 1.7x the worst CI run.
 
+mod support;
+
 use std::time::Duration;
 
-use database::store::{NewCmp, NewDemonstration, Provenance};
-use database::DbClient;
 use executor::api::JobStatus;
 use executor::controller::Controller;
 use executor::run::RunOptions;
 use executor::ExecutorClient;
-use primitives::{Cmp, Dmp, DmpConfig, Regression};
 use protocol::msg::robot::{ModeRequest, ModeStatus};
 use protocol::query::get_json;
 use reach::experiment::run;
-use reach::stages::{workspace_root, Launch};
-use reach::world::{World, WorldOptions};
+use reach::world::World;
 
 const DURATION: f64 = 60.0;
 /// Fraction of periods allowed without their fresh command (see the module documentation).
@@ -36,52 +34,12 @@ async fn status(world: &World) -> ModeStatus {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
-    let data = tempfile::tempdir().unwrap();
-    let options = WorldOptions {
-        data_dir: data.path().to_path_buf(),
-        // A 200 ms watchdog (default 20 ms): this test measures timing; one stall must show in the
-        // statistics, not end the run (the watchdog itself is tested by `plant-sim conformance`).
-        plant_args: vec!["--clock".into(), "realtime".into(), "--watchdog-ms".into(), "200".into()],
-        launch: Launch { dir: workspace_root(), ..Launch::default() },
-        ..WorldOptions::default()
-    };
-    let world = World::start(&options).await.unwrap();
+    // A 200 ms watchdog (default 20 ms): this test measures timing; one stall must show in the
+    // statistics, not end the run (the watchdog itself is tested by `plant-sim conformance`).
+    let (world, _data) = support::world(&["--clock", "realtime", "--watchdog-ms", "200"]).await;
     // A slow 60 s reach of every joint (minimum jerk), as a kinematic CMP.
     let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.5, 0.9, 0.3, -0.8, 0.3, 0.9, 0.3]);
-    let times: Vec<f64> = (0..=1200).map(|i| i as f64 * DURATION / 1200.0).collect();
-    let q: Vec<Vec<f64>> = times
-        .iter()
-        .map(|t| {
-            let s = t / DURATION;
-            let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-            a.iter().zip(&b).map(|(x, y)| x + (y - x) * p).collect()
-        })
-        .collect();
-    let dmp = Dmp::fit(&times, &q, &DmpConfig::default(), Regression::default()).unwrap().0;
-    let db = DbClient::new(&world.session, &world.keys);
-    db.put_demonstration(
-        NewDemonstration {
-            name: "slow-minute".into(),
-            metadata: serde_json::json!({"source": "synthetic minimum-jerk reach, 60 s"}),
-            recording: None,
-            kinematic_dmp: serde_json::to_value(&dmp).unwrap(),
-        },
-        true,
-    )
-    .await
-    .unwrap();
-    db.put_cmp(
-        NewCmp {
-            name: "slow-minute".into(),
-            provenance: Provenance::Demonstrated { demonstration: "slow-minute".into() },
-            body: serde_json::to_value(Cmp::new(dmp.clone())).unwrap(),
-            time_scales: vec![],
-            fit_report: serde_json::json!({}),
-        },
-        true,
-    )
-    .await
-    .unwrap();
+    support::store_minimum_jerk(&world, "slow-minute", &a, &b, DURATION, 1200).await;
 
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let before = status(&world).await;

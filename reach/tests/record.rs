@@ -1,55 +1,22 @@
 //! `reach::record` (what `reach record` runs): every publication under reach/** during a run goes into one
 //! MCAP file, one channel per key, each with its schema.
 
+mod support;
+
 use std::time::Duration;
 
-use database::store::{NewCmp, NewDemonstration, Provenance};
-use database::DbClient;
 use executor::controller::Controller;
 use executor::run::RunOptions;
 use executor::ExecutorClient;
-use primitives::{Cmp, Dmp, DmpConfig, Regression};
 use protocol::recording::McapFile;
 use reach::experiment::run;
-use reach::stages::{workspace_root, Launch};
-use reach::world::{World, WorldOptions};
+use reach::stages::workspace_root;
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_is_recorded_with_a_schema_on_every_channel() {
-    let data = tempfile::tempdir().unwrap();
-    let options = WorldOptions {
-        data_dir: data.path().to_path_buf(),
-        launch: Launch { dir: workspace_root(), ..Launch::default() },
-        ..WorldOptions::default()
-    };
-    let world = World::start(&options).await.unwrap();
+    let (world, data) = support::world(&[]).await;
     let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
-    let times: Vec<f64> = (0..=200).map(|i| i as f64 * 0.01).collect();
-    let q: Vec<Vec<f64>> = times
-        .iter()
-        .map(|t| {
-            let s = t / 2.0;
-            let p = s * s * s * (10.0 - 15.0 * s + 6.0 * s * s);
-            a.iter().zip(&b).map(|(x, y)| x + (y - x) * p).collect()
-        })
-        .collect();
-    let dmp = Dmp::fit(&times, &q, &DmpConfig::default(), Regression::default()).unwrap().0;
-    let db = DbClient::new(&world.session, &world.keys);
-    let demo = NewDemonstration {
-        name: "short".into(),
-        metadata: serde_json::json!({}),
-        recording: None,
-        kinematic_dmp: serde_json::to_value(&dmp).unwrap(),
-    };
-    db.put_demonstration(demo, true).await.unwrap();
-    let cmp = NewCmp {
-        name: "short".into(),
-        provenance: Provenance::Demonstrated { demonstration: "short".into() },
-        body: serde_json::to_value(Cmp::new(dmp)).unwrap(),
-        time_scales: vec![],
-        fit_report: serde_json::json!({}),
-    };
-    db.put_cmp(cmp, true).await.unwrap();
+    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
 
     let path = data.path().join("all.mcap");
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();
