@@ -54,15 +54,12 @@ pub async fn teach(
     Ok(stats)
 }
 
-/// Learn `cmp`'s torques at `kappas` with the torque learner as a separate process connected to
-/// `endpoints`.
-pub fn learn(endpoints: &[String], cmp: &str, kappas: &[f64], extra: &[&str]) -> Result<LearnReport, String> {
+/// Learn `cmp`'s torques at `kappas` with the torque learner as a separate process with the zenoh flags
+/// `zenoh` (`World::zenoh_flags`).
+pub fn learn(zenoh: &[String], cmp: &str, kappas: &[f64], extra: &[&str]) -> Result<LearnReport, String> {
     let mut cmd = Command::new(binary("torque-learner")?);
     let k = kappas.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(",");
-    cmd.args(["learn", "--cmp", cmp, "--kappa", &k, "--no-multicast-scouting"]).args(extra);
-    for e in endpoints {
-        cmd.args(["--connect", e]);
-    }
+    cmd.args(["learn", "--cmp", cmp, "--kappa", &k]).args(zenoh).args(extra);
     let out = cmd
         .env("RUST_LOG", "warn")
         .stdin(Stdio::null())

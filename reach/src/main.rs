@@ -1,11 +1,12 @@
-//! `reach`: start every stage of reach as its own process on this machine (`reach up`), or run the paper's
-//! experiment end to end and write its report (`reach paper`).
+//! `reach`: start every stage of reach as its own process on this machine (`reach up`), run the paper's
+//! experiment end to end and write its report (`reach paper`), record the traffic (`reach record`), or
+//! route for stages on several machines (`reach router`).
 
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand};
-use reach::paper::{run_paper, summary, PaperOptions};
-use reach::stages::{workspace_root, Launch};
+use reach::paper::{run_and_report, summary, PaperOptions, Progress};
+use reach::stages::{workspace_root, Launch, Network};
 use reach::world::{World, WorldOptions};
 
 #[derive(Parser)]
@@ -28,6 +29,11 @@ struct WorldArgs {
     /// others) can attach: monitors, Python scripts, other planners.
     #[arg(long, default_value = "tcp/127.0.0.1:7447", value_name = "ENDPOINT")]
     listen: String,
+    /// Instead of the loopback mesh, make every stage (and this process) a zenoh client of the router at
+    /// ENDPOINT (`reach router` or `zenohd`): the stages then reach each other only through it, and
+    /// monitors attach to the router. See docs/architecture.md, "More than one machine".
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "listen")]
+    router: Option<String>,
     /// Run the robot on the wall clock at 1 kHz instead of lockstep.
     #[arg(long)]
     realtime: bool,
@@ -68,6 +74,52 @@ enum Command {
         #[arg(long, value_name = "S")]
         duration: Option<f64>,
     },
+    /// A zenoh router for stages on several machines (what `zenohd` does, without its plugins): listens
+    /// on --listen (default tcp/127.0.0.1:7447; tcp/0.0.0.0:7447 for other machines) until Ctrl-C. Start
+    /// each stage with `--mode client --connect tcp/<this host>:7447`, or `reach up --router …`.
+    Router {
+        #[command(flatten)]
+        zenoh: protocol::CommonArgs,
+    },
+}
+
+/// The experiment's progress on the terminal: a bar over its steps with the elapsed time when stderr is a
+/// terminal, one line per step otherwise (logs, CI).
+struct ProgressLine(Option<indicatif::ProgressBar>);
+
+impl ProgressLine {
+    fn new() -> Self {
+        use std::io::IsTerminal;
+        if !std::io::stderr().is_terminal() {
+            return Self(None);
+        }
+        let bar = indicatif::ProgressBar::new(1);
+        let style =
+            indicatif::ProgressStyle::with_template("{elapsed_precise:.dim} [{bar:30}] {pos:>2}/{len} {msg}")
+                .expect("a valid template")
+                .progress_chars("=> ");
+        bar.set_style(style);
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+        Self(Some(bar))
+    }
+
+    fn step(&self, p: &Progress) {
+        match &self.0 {
+            Some(bar) => {
+                bar.set_length(p.steps as u64);
+                bar.set_position(p.step.saturating_sub(1) as u64);
+                bar.set_message(p.what.clone());
+            }
+            None => eprintln!("[{:>2}/{}] {}", p.step, p.steps, p.what),
+        }
+    }
+
+    fn finish(&self, elapsed: std::time::Duration) {
+        if let Some(bar) = &self.0 {
+            bar.set_position(bar.length().unwrap_or(0));
+            bar.finish_with_message(format!("done in {:.0} s", elapsed.as_secs_f64()));
+        }
+    }
 }
 
 async fn start(args: &WorldArgs) -> anyhow::Result<World> {
@@ -78,11 +130,12 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
     if let Some(d) = &args.log_dir {
         std::fs::create_dir_all(d)?;
     }
+    let network = args.router.clone().map(Network::Router).unwrap_or_default();
     let options = WorldOptions {
         data_dir: args.data_dir.clone(),
         plant_args,
-        listen: Some(args.listen.clone()),
-        launch: Launch { log_dir: args.log_dir.clone(), ..Launch::default() },
+        listen: args.router.is_none().then(|| args.listen.clone()),
+        launch: Launch { log_dir: args.log_dir.clone(), network, ..Launch::default() },
         ..WorldOptions::default()
     };
     World::start(&options).await.map_err(|e| anyhow::anyhow!("starting the stages: {e}"))
@@ -94,7 +147,8 @@ async fn main() -> anyhow::Result<()> {
     match Cli::parse().command {
         Command::Up(args) => {
             let world = start(&args).await?;
-            eprintln!("every stage is up; attach on {} (Ctrl-C stops them)", args.listen);
+            let attach = args.router.as_ref().unwrap_or(&args.listen);
+            eprintln!("every stage is up; attach on {attach} (Ctrl-C stops them)");
             for s in [
                 &world.plant,
                 &world.database,
@@ -139,6 +193,18 @@ async fn main() -> anyhow::Result<()> {
             println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(())
         }
+        Command::Router { zenoh } => {
+            let session = reach::router::open(&zenoh).await.map_err(anyhow::Error::msg)?;
+            let listen = if zenoh.listen.is_empty() {
+                vec![reach::router::DEFAULT_LISTEN.into()]
+            } else {
+                zenoh.listen
+            };
+            eprintln!("zenoh router {} listening on {} (Ctrl-C stops it)", session.zid(), listen.join(", "));
+            protocol::cli::ctrl_c().await;
+            session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
+            Ok(())
+        }
         Command::Paper { world: args, out, scenario, kappa } => {
             let scenario = scenario.unwrap_or_else(|| {
                 let local = PathBuf::from("scenarios/default.toml");
@@ -156,16 +222,18 @@ async fn main() -> anyhow::Result<()> {
             let world = start(&args).await?;
             let t = std::time::Instant::now();
             let options = PaperOptions { scenario, kappas: kappa, out: out.clone() };
-            let result =
-                run_paper(&world, &options, |s| eprintln!("{s}")).await.map_err(anyhow::Error::msg)?;
-            let text = summary(&result);
-            reach::report::write(&out, &result.rows, &text)?;
-            println!("{text}");
+            let bar = ProgressLine::new();
+            let (result, files) =
+                run_and_report(&world, &options, |p| bar.step(p)).await.map_err(anyhow::Error::msg)?;
+            bar.finish(t.elapsed());
+            println!("{}", summary(&result));
+            println!("report in {} ({:.0} s):", files.dir.display(), t.elapsed().as_secs_f64());
+            for f in &files.files {
+                println!("  {}", f.display());
+            }
             println!(
-                "report: {} and {} ({:.0} s)",
-                out.join("table1.md").display(),
-                out.join("table1.csv").display(),
-                t.elapsed().as_secs_f64()
+                "  (traffic.mcap: {} messages on {} channels; open it in Foxglove)",
+                files.traffic.messages, files.traffic.channels
             );
             Ok(())
         }

@@ -11,7 +11,7 @@ use database::store::BuildStatus;
 use database::DbClient;
 use executor::api::{JobStatus, RunJob};
 use executor::controller::Controller;
-use executor::run::RunOptions;
+use executor::run::{RunOptions, RunSamples};
 use executor::ExecutorClient;
 use planner::node::PlanReply;
 use planner::{Endpoint, LevelChoice, PlanRequest};
@@ -19,6 +19,7 @@ use protocol::query::get_json;
 use serde::Serialize;
 
 use crate::experiment::{learn, run, teach};
+use crate::record::{record, RecordReport};
 use crate::report::Row;
 use crate::world::World;
 
@@ -39,11 +40,30 @@ pub struct Check {
     pub ok: bool,
 }
 
+/// Every period of one run the figures show.
+pub struct Trace {
+    pub task: String,
+    pub controller: Controller,
+    pub kappa: f64,
+    pub samples: RunSamples,
+}
+
 /// What the experiment produced.
 pub struct PaperResult {
     pub rows: Vec<Row>,
     pub checks: Vec<Check>,
     pub plans: Vec<(String, PlanReply)>,
+    /// The runs of Figs. 3-6: the demonstrated movements with every controller at κ = 1, the synthesized
+    /// ones with C_low + τ_ff at every κ.
+    pub traces: Vec<Trace>,
+}
+
+/// Where the experiment is: step `step` of `steps`, doing `what`.
+#[derive(Clone, Debug)]
+pub struct Progress {
+    pub step: usize,
+    pub steps: usize,
+    pub what: String,
 }
 
 fn tracked(job: RunJob, what: &str) -> Result<RunJob, String> {
@@ -53,11 +73,11 @@ fn tracked(job: RunJob, what: &str) -> Result<RunJob, String> {
     }
 }
 
-/// Run the experiment on `world`; `progress` is told each step.
+/// Run the experiment on `world`; `progress` is told each step as it starts.
 pub async fn run_paper(
     world: &World,
     o: &PaperOptions,
-    mut progress: impl FnMut(&str),
+    mut progress: impl FnMut(&Progress),
 ) -> Result<PaperResult, String> {
     let scenario = o.scenario.to_str().ok_or("the scenario path is not UTF-8")?;
     let movements = crate::scenario::movements(&o.scenario)?;
@@ -73,7 +93,13 @@ pub async fn run_paper(
     let mut step = 0;
     let mut tell = |what: String| {
         step += 1;
-        progress(&format!("[{step:>2}/{steps}] {what}"));
+        progress(&Progress { step, steps, what });
+    };
+    let mut traces = Vec::new();
+    let mut keep = |task: &str, controller, kappa, job: &mut RunJob| {
+        if let Some(samples) = job.samples.take() {
+            traces.push(Trace { task: task.into(), controller, kappa, samples });
+        }
     };
     for m in movements {
         tell(format!("teaching {} (simulated human guiding the arm)", m.name));
@@ -81,7 +107,7 @@ pub async fn run_paper(
     }
     for m in movements {
         tell(format!("learning the torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas));
-        learn(&world.endpoints(), &m.name, &o.kappas, &["--reset-to-start"])?;
+        learn(&world.zenoh_flags(), &m.name, &o.kappas, &["--reset-to-start"])?;
     }
     let mut rows = Vec::new();
     let mut checks = Vec::new();
@@ -90,7 +116,8 @@ pub async fn run_paper(
         let mut sums = [0.0; 3];
         for (i, c) in [Controller::High, Controller::Low].into_iter().enumerate() {
             tell(format!("{task} ({}) with {} at κ = 1", m.name, c.as_str()));
-            let job = tracked(run(&exec, &m.name, 1.0, c, &opts, false).await?, task)?;
+            let mut job = tracked(run(&exec, &m.name, 1.0, c, &opts, true).await?, task)?;
+            keep(task, c, 1.0, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             sums[i] = t.sum_mean;
             rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa: 1.0, tracking: t });
@@ -98,7 +125,8 @@ pub async fn run_paper(
         for &kappa in &o.kappas {
             tell(format!("{task} ({}) with C_low+tau_ff at κ = {kappa}", m.name));
             let c = Controller::LowWithFeedForward;
-            let job = tracked(run(&exec, &m.name, kappa, c, &opts, false).await?, task)?;
+            let mut job = tracked(run(&exec, &m.name, kappa, c, &opts, kappa == 1.0).await?, task)?;
+            keep(task, c, kappa, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             if kappa == 1.0 {
                 sums[2] = t.sum_mean;
@@ -154,7 +182,8 @@ pub async fn run_paper(
         for &kappa in &o.kappas {
             tell(format!("{task} with C_low+tau_ff at κ = {kappa}"));
             let c = Controller::LowWithFeedForward;
-            let job = tracked(run(&exec, &task.to_lowercase(), kappa, c, &opts, false).await?, task)?;
+            let mut job = tracked(run(&exec, &task.to_lowercase(), kappa, c, &opts, true).await?, task)?;
+            keep(task, c, kappa, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             sums.push(t.sum_mean);
             rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
@@ -175,7 +204,45 @@ pub async fn run_paper(
         });
         plans.push((task.to_string(), reply));
     }
-    Ok(PaperResult { rows, checks, plans })
+    Ok(PaperResult { rows, checks, plans, traces })
+}
+
+/// What `reach paper` wrote.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReportFiles {
+    pub dir: PathBuf,
+    pub files: Vec<PathBuf>,
+    /// The recording of every publication during the experiment.
+    pub traffic: RecordReport,
+}
+
+/// `reach paper`: the experiment with every `reach/**` publication recorded to `<out>/traffic.mcap`,
+/// then the report in `out` (Table I as CSV and markdown beside the paper's values).
+pub async fn run_and_report(
+    world: &World,
+    o: &PaperOptions,
+    progress: impl FnMut(&Progress),
+) -> Result<(PaperResult, ReportFiles), String> {
+    std::fs::create_dir_all(&o.out)
+        .map_err(|e| format!("cannot create the report directory {}: {e}", o.out.display()))?;
+    let traffic = o.out.join("traffic.mcap");
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let everything = world.keys.everything();
+    let recording = record(&world.session, &everything, &traffic, async {
+        let _ = stopped.await;
+    });
+    let experiment = async {
+        let result = run_paper(world, o, progress).await;
+        let _ = stop.send(());
+        result
+    };
+    let (recorded, result) = tokio::join!(recording, experiment);
+    let result = result?;
+    let traffic = recorded.map_err(|e| format!("recording the traffic to {}: {e}", traffic.display()))?;
+    let mut files = crate::report::write(&o.out, &result.rows, &summary(&result))
+        .map_err(|e| format!("writing the report to {}: {e}", o.out.display()))?;
+    files.push(traffic.path.clone());
+    Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
 }
 
 /// The summary above Table I in the report (and on the terminal).

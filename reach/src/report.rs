@@ -3,7 +3,7 @@
 //! markdown beside the paper's values.
 
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use executor::tracking::TrackingSummary;
 
@@ -99,16 +99,23 @@ pub fn table_markdown(rows: &[Row]) -> String {
     s
 }
 
-/// Write `table1.csv` and `table1.md` (with `summary` above the table) into `dir`.
-pub fn write(dir: &Path, rows: &[Row], summary: &str) -> std::io::Result<()> {
+/// Write `table1.csv`, `table1.md` (with `summary` above the table) and the paper's `paper_table1.csv` into
+/// `dir`; returns the files written.
+pub fn write(dir: &Path, rows: &[Row], summary: &str) -> std::io::Result<Vec<PathBuf>> {
     std::fs::create_dir_all(dir)?;
-    std::fs::write(dir.join("table1.csv"), table_csv(rows))?;
     let md = format!(
         "# reach — the paper's experiment\n\n{summary}\n\n## Table I (ours, and in parentheses the paper's; 1e-5 rad²)\n\n{}",
         table_markdown(rows)
     );
-    std::fs::write(dir.join("table1.md"), md)?;
-    std::fs::write(dir.join("paper_table1.csv"), PAPER_TABLE1)
+    let files =
+        [("table1.csv", table_csv(rows)), ("table1.md", md), ("paper_table1.csv", PAPER_TABLE1.to_string())];
+    let mut written = Vec::new();
+    for (name, text) in files {
+        let path = dir.join(name);
+        std::fs::write(&path, text)?;
+        written.push(path);
+    }
+    Ok(written)
 }
 
 #[cfg(test)]

@@ -1,12 +1,17 @@
-//! Every stage as its own process: find the stage binaries, start them on the embedded default (peer
-//! mode, loopback, multicast scouting off, each listening on its own endpoint and connecting to those
-//! started before it), wait for their liveliness tokens, and stop them (SIGTERM-free: a kill on drop, after
-//! the stages have been asked nothing more — every stage persists its work before replying).
+//! Every stage as its own process: find the stage binaries, start them on one of two networks, wait for
+//! their liveliness tokens, and stop them (SIGTERM-free: a kill on drop, after the stages have been asked
+//! nothing more — every stage persists its work before replying).
+//!
+//! The networks ([`Network`]): the embedded default is a mesh of peers on loopback (multicast scouting
+//! off, each stage listening on its own endpoint and connecting to those started before it); the other is
+//! a zenoh router (`reach router` or `zenohd`) with every stage a zenoh client of it, so stages reach each
+//! other only through the router — the topology for stages on several machines.
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use protocol::cli::{CommonArgs, ZenohMode};
 use protocol::session::{free_loopback_endpoint, wait_alive};
 use protocol::zenoh::Session;
 
@@ -41,7 +46,7 @@ pub fn binary(name: &str) -> Result<PathBuf, String> {
 pub struct Stage {
     pub name: String,
     pub child: Child,
-    /// The endpoint it listens on.
+    /// The endpoint others reach it on: its own listener in the mesh, the router's behind a router.
     pub endpoint: String,
 }
 
@@ -63,6 +68,36 @@ impl Drop for Stage {
     }
 }
 
+/// How the stages find each other.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum Network {
+    /// Peers on loopback, each listening on a free port and connecting to the stages started before it
+    /// (the embedded default: no router needed).
+    #[default]
+    Mesh,
+    /// Every stage a zenoh client of the router at this endpoint (e.g. `tcp/10.0.0.1:7447`): clients
+    /// neither listen nor connect to each other, so all traffic goes through the router.
+    Router(String),
+}
+
+impl Network {
+    /// The zenoh flags of a process on this network that connects to `connect` (mesh) and, in the mesh,
+    /// listens on `listen`.
+    pub fn zenoh_args(&self, connect: &[String], listen: Option<&str>) -> CommonArgs {
+        match self {
+            Network::Mesh => {
+                CommonArgs::loopback(connect, &listen.map(String::from).into_iter().collect::<Vec<_>>())
+            }
+            Network::Router(router) => CommonArgs {
+                mode: ZenohMode::Client,
+                connect: vec![router.clone()],
+                no_multicast_scouting: true,
+                ..CommonArgs::loopback(&[], &[])
+            },
+        }
+    }
+}
+
 /// How stages are started.
 #[derive(Clone, Debug)]
 pub struct Launch {
@@ -72,16 +107,19 @@ pub struct Launch {
     pub log: String,
     /// Where each stage's stderr goes (`<name>.log` in this directory), or inherited when `None`.
     pub log_dir: Option<PathBuf>,
+    /// How the stages find each other.
+    pub network: Network,
 }
 
 impl Default for Launch {
     fn default() -> Self {
-        Self { dir: PathBuf::from("."), log: "warn".into(), log_dir: None }
+        Self { dir: PathBuf::from("."), log: "warn".into(), log_dir: None, network: Network::Mesh }
     }
 }
 
 impl Launch {
-    /// Start `binary args…` on a fresh loopback endpoint, connected to `connect`.
+    /// Start `binary args…`: in the mesh on a fresh loopback endpoint, connected to `connect`; behind a
+    /// router as its client (`connect` is not needed there).
     pub fn start(
         &self,
         name: &str,
@@ -89,12 +127,16 @@ impl Launch {
         args: &[&str],
         connect: &[String],
     ) -> Result<Stage, String> {
-        let endpoint = free_loopback_endpoint();
+        let (endpoint, zenoh) = match &self.network {
+            Network::Mesh => {
+                let endpoint = free_loopback_endpoint();
+                let zenoh = self.network.zenoh_args(connect, Some(&endpoint));
+                (endpoint, zenoh)
+            }
+            Network::Router(router) => (router.clone(), self.network.zenoh_args(&[], None)),
+        };
         let mut cmd = Command::new(binary(binary_name)?);
-        cmd.args(args).args(["--listen", &endpoint, "--no-multicast-scouting"]);
-        for c in connect {
-            cmd.args(["--connect", c]);
-        }
+        cmd.args(args).args(zenoh_flags(&zenoh));
         cmd.env("RUST_LOG", &self.log).current_dir(&self.dir).stdin(Stdio::null()).stdout(Stdio::null());
         if let Some(d) = &self.log_dir {
             let f = std::fs::File::create(d.join(format!("{name}.log")))
@@ -104,6 +146,16 @@ impl Launch {
         let child = cmd.spawn().map_err(|e| format!("cannot start {name} ({binary_name}): {e}"))?;
         Ok(Stage { name: name.into(), child, endpoint })
     }
+}
+
+/// `args` as flags, without `--prefix` and `--robot`: a stage keeps its defaults and `REACH_PREFIX` /
+/// `REACH_ROBOT` from the environment.
+pub fn zenoh_flags(args: &CommonArgs) -> Vec<String> {
+    let mut flags = args.to_args();
+    if let Some(i) = flags.iter().position(|f| f == "--prefix") {
+        flags.truncate(i);
+    }
+    flags
 }
 
 /// Wait until every liveliness `keys` answers.

@@ -9,7 +9,7 @@ use protocol::session::open_loopback;
 use protocol::zenoh::Session;
 use protocol::Keys;
 
-use crate::stages::{wait_all_alive, Launch, Stage};
+use crate::stages::{wait_all_alive, zenoh_flags, Launch, Network, Stage};
 
 /// The running stages.
 pub struct World {
@@ -34,6 +34,7 @@ pub struct WorldOptions {
     /// Seed of the simulated human.
     pub human_seed: u64,
     /// Also listen on this endpoint in this process (so that clients can attach), e.g. tcp/127.0.0.1:7447.
+    /// Mesh only: behind a router, clients attach to the router.
     pub listen: Option<String>,
     pub launch: Launch,
 }
@@ -52,6 +53,17 @@ impl Default for WorldOptions {
 
 impl World {
     pub async fn start(o: &WorldOptions) -> Result<Self, String> {
+        if let (Some(listen), Network::Router(router)) = (&o.listen, &o.launch.network) {
+            return Err(format!(
+                "cannot listen on {listen} behind the router {router}: every process is its client (attach to the router instead)"
+            ));
+        }
+        // Behind a router, this process connects first: the stages (zenoh clients fail at once when the
+        // router is not there) start only once it answers, and a missing router is one clear error.
+        let router_session = match &o.launch.network {
+            Network::Router(router) => Some(connect_router(&o.launch.network, router).await?),
+            Network::Mesh => None,
+        };
         std::fs::create_dir_all(&o.data_dir)
             .map_err(|e| format!("cannot create the data directory {}: {e}", o.data_dir.display()))?;
         let data = absolute(&o.data_dir);
@@ -92,8 +104,12 @@ impl World {
             .iter()
             .map(|s| s.endpoint.clone())
             .collect();
-        let session =
-            open_loopback(o.listen.as_deref(), &all).await.map_err(|e| format!("zenoh session: {e}"))?;
+        let session = match router_session {
+            Some(s) => s,
+            None => {
+                open_loopback(o.listen.as_deref(), &all).await.map_err(|e| format!("zenoh session: {e}"))?
+            }
+        };
         let keys = Keys::default();
         let alive: Vec<String> = [
             ("plant-sim", "lwr"),
@@ -128,12 +144,33 @@ impl World {
         })
     }
 
-    /// Endpoints of every stage (for a one-shot process such as the torque learner).
+    /// Endpoints of every stage (the router's, repeated, behind a router).
     pub fn endpoints(&self) -> Vec<String> {
         [&self.plant, &self.database, &self.human, &self.recorder, &self.executor, &self.planner]
             .iter()
             .map(|s| s.endpoint.clone())
             .collect()
+    }
+
+    /// The zenoh flags of a one-shot process (the torque learner) on this world's network.
+    pub fn zenoh_flags(&self) -> Vec<String> {
+        let mut endpoints = self.endpoints();
+        endpoints.dedup();
+        zenoh_flags(&self.launch.network.zenoh_args(&endpoints, None))
+    }
+}
+
+/// A client session of the router, retried for 10 s (a router started a moment ago may not listen yet).
+async fn connect_router(network: &Network, router: &str) -> Result<Session, String> {
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+    loop {
+        match protocol::session::open(&network.zenoh_args(&[], None)).await {
+            Ok(s) => return Ok(s),
+            Err(e) if tokio::time::Instant::now() > deadline => {
+                return Err(format!("no zenoh router answers at {router} (for 10 s): {e}"))
+            }
+            Err(_) => tokio::time::sleep(Duration::from_millis(100)).await,
+        }
     }
 }
 

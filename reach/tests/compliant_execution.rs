@@ -43,7 +43,7 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
     for m in &movements {
         let name = &m.name;
         teach(&world.session, &world.keys, scenario.to_str().unwrap(), name, &m.start).await.unwrap();
-        let report = learn(&world.endpoints(), name, &KAPPAS, &["--reset-to-start"]).unwrap();
+        let report = learn(&world.zenoh_flags(), name, &KAPPAS, &["--reset-to-start"]).unwrap();
         assert_eq!(report.learned_kappas, KAPPAS);
         for k in &report.kappas {
             // Torque DMP reproduction of the learned signal [N·m]: small against the 1-40 N·m it carries.

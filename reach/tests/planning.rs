@@ -45,7 +45,7 @@ async fn task12_and_task21_are_found_switch_demonstrations_and_track_compliantly
 
     for m in &movements {
         teach(&world.session, &world.keys, scenario.to_str().unwrap(), &m.name, &m.start).await.unwrap();
-        learn(&world.endpoints(), &m.name, &KAPPAS, &["--reset-to-start"]).unwrap();
+        learn(&world.zenoh_flags(), &m.name, &KAPPAS, &["--reset-to-start"]).unwrap();
     }
     let build = db.build_and_wait(&BuildRequest::default(), Duration::from_secs(120)).await.unwrap();
     assert_eq!(build.status, BuildStatus::Ready, "{build:?}");

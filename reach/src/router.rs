@@ -1,0 +1,29 @@
+//! `reach router`: a zenoh router for stages on several machines — what `zenohd` is without its plugins.
+//! Stages connect to it as clients (`--mode client --connect tcp/<host>:7447`) and then reach each other
+//! only through it (docs/architecture.md, "Networks").
+
+use protocol::cli::{CommonArgs, ZenohMode};
+use protocol::zenoh::Session;
+
+/// The endpoint a router listens on when none is given (the same as `reach up`'s).
+pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
+
+/// Open a router with `args` (mode forced to router; `--listen` defaults to [`DEFAULT_LISTEN`]). Its
+/// admin space (`@/<zid>/router`: who is connected, as what, over which links) is readable, not writable.
+pub async fn open(args: &CommonArgs) -> Result<Session, String> {
+    if args.mode == ZenohMode::Client {
+        return Err("reach router is a router; --mode client makes no sense here".into());
+    }
+    let mut args = args.clone();
+    args.mode = ZenohMode::Router;
+    if args.listen.is_empty() {
+        args.listen.push(DEFAULT_LISTEN.into());
+    }
+    let mut config = protocol::session::zenoh_config(&args).map_err(|e| e.to_string())?;
+    config
+        .insert_json5("adminspace", r#"{ enabled: true, permissions: { read: true, write: false } }"#)
+        .map_err(|e| format!("adminspace: {e}"))?;
+    protocol::zenoh::open(config)
+        .await
+        .map_err(|e| format!("cannot open the router on {}: {e}", args.listen.join(", ")))
+}
