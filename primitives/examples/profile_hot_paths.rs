@@ -1,11 +1,12 @@
 //! Runs one hot path of the benchmarks a fixed number of times, for instruction counting with
 //! `valgrind --tool=callgrind` (see docs/BENCHMARKS.md, "## primitives"):
-//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4|activate|forcing [iterations]`
-//! (`activate` and `forcing`: 1000 calls per iteration).
+//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4|activate|forcing|step_rk4|step_euler [iterations]`
+//! (`activate`, `forcing` and the `step_*` workloads: 1000 calls per iteration; `step_*` are
+//! `DmpRunner::step` of 1 ms, reset at the end of the movement as in the benchmarks).
 
 use std::hint::black_box;
 
-use primitives::{Dmp, DmpConfig, Integrator, Regression};
+use primitives::{Dmp, DmpConfig, DmpRunner, Integrator, Regression};
 
 const DOF: usize = 7;
 const SAMPLES: usize = 1000;
@@ -72,7 +73,23 @@ fn main() {
                     })
                     .sum()
             }
-            other => panic!("unknown workload {other}: fit, lwr, rollout, euler, rk4, activate or forcing"),
+            "step_rk4" | "step_euler" => {
+                let integrator =
+                    if what == "step_rk4" { Integrator::Rk4 } else { Integrator::SemiImplicitEuler };
+                let mut runner = DmpRunner::with_integrator(&dmp, 1.0, integrator).expect("runner");
+                let mut sum = 0.0;
+                for _ in 0..1000 {
+                    if runner.is_finished() {
+                        runner.reset();
+                    }
+                    runner.step(black_box(&dmp), 1e-3).expect("step");
+                    sum += runner.position()[0];
+                }
+                sum
+            }
+            other => panic!(
+                "unknown workload {other}: fit, lwr, rollout, euler, rk4, activate, forcing, step_rk4 or step_euler"
+            ),
         };
     }
     println!("{what} x{iterations}: check {check:.17e}, fit rmse {:.3e}", report.worst_rmse());
