@@ -4,15 +4,15 @@
 //! holds the targets of DoF `j`. `ΦᵀΦ` does not depend on the DoF, so it is built once, Cholesky-factored
 //! once and solved for all DoF columns at once.
 //!
-//! Each sample activates a band of ~11 neighbouring basis functions, so `ΦᵀΦ` is a symmetric band matrix:
-//! entry `(a, b)` is non-zero only if some sample activates both, i.e. `|a − b| < w` for the widest
-//! per-sample band `w`. The fast path (w ≤ 16, ≤ 8 DoF) stores only its upper band (`W` = 12 or 16
-//! diagonals), accumulates it and `Φᵀ F` from per-sample outer products over fixed-width blocks (which the
-//! compiler vectorises), and factors it with a band Cholesky `UᵀU` (no fill-in outside the band:
-//! `N W²/2` instead of `N³/6` multiply-adds) solved for all DoF in fixed 8-wide lanes. Wider bands or more
-//! than 8 DoF take a general path: `Φ` by columns (each basis function is active on one contiguous run of
-//! samples, the phase decreasing monotonically), every entry as a dot product of two column segments over
-//! their overlap, and a dense nalgebra Cholesky.
+//! Each sample activates a band of 5-10 neighbouring basis functions (8.6 on average for 50 functions,
+//! [`crate::basis`]), so `ΦᵀΦ` is a symmetric band matrix: entry `(a, b)` is non-zero only if some sample
+//! activates both, i.e. `|a − b| < w` for the widest per-sample band `w`. Both paths see `Φ` by columns
+//! (each basis function is active on one contiguous run of samples, the phase decreasing monotonically)
+//! and compute every entry as a dot product of two column segments over their overlap. The fast path
+//! (w ≤ 16, ≤ 8 DoF) stores only the upper band (`W` = 12 or 16 diagonals) and factors it with a band
+//! Cholesky `UᵀU` (no fill-in outside the band: `N W²/2` instead of `N³/6` multiply-adds) solved for all
+//! DoF in fixed 8-wide lanes. Wider bands or more than 8 DoF take a general path: the full matrix and a
+//! dense nalgebra Cholesky.
 
 use nalgebra::DMatrix;
 
@@ -73,8 +73,15 @@ struct BandedNormal<const W: usize> {
     rhs: Vec<f64>,
 }
 
-/// Accumulates `ΦᵀΦ` (upper band) and `Φᵀ F` from per-sample outer products: for each active function `a`
-/// of a sample, `G(lo + a, lo + a + d) += φ_a φ_{a+d}` for `d < W` (φ zero-padded), a constant-length loop.
+/// Builds `ΦᵀΦ` (upper band) and `Φᵀ F` from the columns of `Φ`: every entry is one dot product of two
+/// column segments over the samples where both functions are active (see [`Columns`]).
+///
+/// Why by columns (fourth pass): the former per-sample outer products did `W` (= 12) Gram updates per
+/// active function, but on average only `(L + 1)/2 ≈ 5` of them are non-zero (`L ≈ 9` active functions per
+/// sample), and each update was a read-modify-write of the band row. A column of the 7-DoF, 1000-sample,
+/// 50-function fit is active on ≈ 170 consecutive samples, so the Gram band is `50 · 9` dot products of
+/// ≤ 170 terms and `Φᵀ F` `50 · 7` more, in register accumulators: the accumulation went from ≈ 1.0 M
+/// to ≈ 0.2 M instructions per fit (callgrind, docs/BENCHMARKS.md).
 fn accumulate_banded<const W: usize>(
     n_basis: usize,
     design: &Design,
@@ -82,36 +89,21 @@ fn accumulate_banded<const W: usize>(
     dof: usize,
 ) -> BandedNormal<W> {
     let n = design.phases.len();
+    let columns = Columns::new(n_basis, design);
     let mut gram = vec![0.0; (n_basis + W) * W];
     let mut rhs = vec![0.0; n_basis * LANES];
-    // Targets per sample in 8 lanes (one contiguous row per sample instead of `dof` strided reads).
-    let mut rows = vec![[0.0f64; LANES]; n];
-    for j in 0..dof {
-        for (row, &t) in rows.iter_mut().zip(&targets[j * n..(j + 1) * n]) {
-            row[j] = t;
-        }
-    }
-    for (k, t) in rows.iter().enumerate() {
-        let (lo, row) = design.row(k);
-        let x = design.phases[k];
-        // φ of the band followed by zeros, so `phi[a..a + W]` is always in range.
-        let mut phi = [0.0f64; 32];
-        for (p, &r) in phi.iter_mut().zip(row) {
-            *p = r * x;
-        }
-        let gram_rows = &mut gram[lo * W..(lo + row.len()) * W];
-        let rhs_rows = &mut rhs[lo * LANES..(lo + row.len()) * LANES];
-        for (a, (g, r)) in gram_rows.chunks_exact_mut(W).zip(rhs_rows.chunks_exact_mut(LANES)).enumerate() {
-            let pa = phi[a];
-            let g: &mut [f64; W] = g.try_into().expect("W-wide band row");
-            let pb: &[f64; W] = phi[a..a + W].try_into().expect("padded phi");
-            for d in 0..W {
-                g[d] += pa * pb[d];
+    for (a, (g, r)) in gram.chunks_exact_mut(W).zip(rhs.chunks_exact_mut(LANES)).take(n_basis).enumerate() {
+        let (sa, ca) = columns.get(a);
+        for (d, g) in g.iter_mut().enumerate().take(n_basis - a) {
+            let (sb, cb) = columns.get(a + d);
+            let start = sa.max(sb);
+            let end = (sa + ca.len()).min(sb + cb.len());
+            if start < end {
+                *g = dot(&ca[start - sa..end - sa], &cb[start - sb..end - sb]);
             }
-            let r: &mut [f64; LANES] = r.try_into().expect("8-lane rhs row");
-            for l in 0..LANES {
-                r[l] += pa * t[l];
-            }
+        }
+        for (j, r) in r.iter_mut().enumerate().take(dof) {
+            *r = dot(ca, &targets[j * n + sa..j * n + sa + ca.len()]);
         }
     }
     BandedNormal { gram, rhs }
@@ -259,10 +251,12 @@ impl Columns {
         let mut last = vec![0usize; n_basis];
         for k in 0..n {
             let (lo, row) = design.row(k);
-            for i in lo..lo + row.len() {
-                first[i] = first[i].min(k);
-                last[i] = last[i].max(k);
+            let band = lo..lo + row.len();
+            for f in &mut first[band.clone()] {
+                *f = (*f).min(k);
             }
+            // Samples come in order, so the latest one to activate a function is its last.
+            last[band].fill(k);
         }
         let mut offset = Vec::with_capacity(n_basis + 1);
         offset.push(0);
@@ -273,13 +267,17 @@ impl Columns {
                 first[i] = 0;
             }
         }
+        // Scattered sample by sample: entry (k, i) lives at `offset[i] + k − first[i]`, with the per-column
+        // base `offset[i] − first[i]` computed once (k ≥ first[i] for every active i, so the index never
+        // wraps). The zeroed storage (≈ 10 k entries) provides the zeros inside a run where a sample does
+        // not activate the function.
+        let base: Vec<usize> = (0..n_basis).map(|i| offset[i].wrapping_sub(first[i])).collect();
         let mut values = vec![0.0; offset[n_basis]];
         for k in 0..n {
             let (lo, row) = design.row(k);
             let x = design.phases[k];
-            for (a, &r) in row.iter().enumerate() {
-                let i = lo + a;
-                values[offset[i] + k - first[i]] = r * x;
+            for (&b, &r) in base[lo..lo + row.len()].iter().zip(row) {
+                values[b.wrapping_add(k)] = r * x;
             }
         }
         Self { start: first, offset, values }
@@ -302,11 +300,18 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     let (ca, cb) = (a.chunks_exact(L), b.chunks_exact(L));
     let (ra, rb) = (ca.remainder(), cb.remainder());
     for (x, y) in ca.zip(cb) {
+        // Fixed-size views: without them each `x[l]` keeps a bounds check and the loop stays scalar
+        // (measured 3.4 instead of ≈ 1.3 instructions per product).
+        let (x, y): (&[f64; L], &[f64; L]) = (x.try_into().expect("chunk"), y.try_into().expect("chunk"));
         for l in 0..L {
             acc[l] += x[l] * y[l];
         }
     }
-    let mut s = ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7]));
+    // Reduced as the SSE2 pairs (0, 1) … (6, 7) hold them: pairs (0, 1) + (4, 5) and (2, 3) + (6, 7), then
+    // one more pair add and the horizontal sum. (The order ((0 + 1) + (2 + 3)) + … made the compiler pack
+    // lanes (0, 4), (1, 5) … with two shuffles per load: 3.5 instead of ≈ 2 instructions per product.)
+    let p = [acc[0] + acc[4], acc[1] + acc[5], acc[2] + acc[6], acc[3] + acc[7]];
+    let mut s = (p[0] + p[2]) + (p[1] + p[3]);
     for (x, y) in ra.iter().zip(rb) {
         s += x * y;
     }
@@ -318,8 +323,8 @@ mod tests {
     use super::*;
     use crate::basis::Basis;
 
-    /// The banded and the column paths build the same normal equations (up to summation order), and the
-    /// band Cholesky solves them like nalgebra's dense one.
+    /// The banded and the column paths build the normal equations of their definition (a dense `Φ`, up to
+    /// summation order), and the band Cholesky solves them like nalgebra's dense one.
     #[test]
     fn banded_and_dense_paths_agree() {
         let basis = Basis::new(30, 2.0, 1.0).unwrap();
@@ -331,6 +336,18 @@ mod tests {
         const W: usize = 16;
         let normal = accumulate_banded::<W>(30, &design, &targets, dof);
         let (g2, b2) = accumulate_columns(30, &design, &targets, dof);
+        // The definition, densely: Φ row by row from the design's bands, ΦᵀΦ and ΦᵀF by nalgebra.
+        let mut phi = DMatrix::<f64>::zeros(n, 30);
+        for k in 0..n {
+            let (lo, row) = design.row(k);
+            for (a, &r) in row.iter().enumerate() {
+                phi[(k, lo + a)] = r * phases[k];
+            }
+        }
+        let f = DMatrix::from_column_slice(n, dof, &targets);
+        let (g_ref, b_ref) = (phi.transpose() * &phi, phi.transpose() * f);
+        assert!((&g2 - &g_ref).abs().max() < 1e-12);
+        assert!((&b2 - &b_ref).abs().max() < 1e-9);
         let g1 = DMatrix::from_fn(30, 30, |i, j| {
             let (a, b) = (i.min(j), i.max(j));
             if b - a < W {
