@@ -436,7 +436,7 @@ impl Dmp {
     /// Every step has the same length `2 dt`, so it is applied as its affine map ([`Propagator`]); the
     /// phases come from one vectorised pass over the grid (the same closed form as the runner).
     fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
-        let (dof, n) = (self.dof, steps + 1);
+        let n = steps + 1;
         let t_scaled = time_scale * self.duration;
         let system = System::new(self.alpha_z, self.beta_z, t_scaled);
         let h = 2.0 * dt;
@@ -455,7 +455,7 @@ impl Dmp {
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;
         let st = &mut state;
-        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        out.push_raw(0.0, phases[0], &st.y, &st.yd, &st.ydd);
         let inv_t = 1.0 / t_scaled;
         let mut k = 0;
         while k + 2 <= steps {
@@ -475,17 +475,17 @@ impl Dmp {
                 vm[j] = ydm[j] * t_scaled;
             }
             system.outputs(&ym, &vm, &st.goal, &f1, &mut yd_unused, &mut yddm);
-            out.push_raw((k + 1) as f64 * dt, x1, &ym[..dof], &ydm[..dof], &yddm[..dof]);
+            out.push_raw((k + 1) as f64 * dt, x1, &ym, &ydm, &yddm);
             std::mem::swap(&mut st.f_now, &mut f2);
             st.update_outputs();
-            out.push_raw((k + 2) as f64 * dt, x2, st.position(), st.velocity(), st.acceleration());
+            out.push_raw((k + 2) as f64 * dt, x2, &st.y, &st.yd, &st.ydd);
             k += 2;
         }
         if k < steps {
             let (xm, x1) =
                 (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phases[k + 1]);
             st.advance(self, Integrator::Rk4, xm, x1, dt);
-            out.push_raw((k + 1) as f64 * dt, x1, st.position(), st.velocity(), st.acceleration());
+            out.push_raw((k + 1) as f64 * dt, x1, &st.y, &st.yd, &st.ydd);
         }
         out.finish()
     }
@@ -509,7 +509,7 @@ impl Dmp {
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;
         let mut out = RolloutWriter::new(n, self.dof);
-        out.push_raw(0.0, phases[0], st.position(), st.velocity(), st.acceleration());
+        out.push_raw(0.0, phases[0], &st.y, &st.yd, &st.ydd);
         for k in 1..=steps {
             if rk4 {
                 hint = Some(self.forcing_term_near(mids[k - 1], hint, &mut scratch, &mut fm));
@@ -522,7 +522,7 @@ impl Dmp {
             }
             std::mem::swap(&mut st.f_now, &mut f1);
             st.update_outputs();
-            out.push_raw(k as f64 * dt, phases[k], st.position(), st.velocity(), st.acceleration());
+            out.push_raw(k as f64 * dt, phases[k], &st.y, &st.yd, &st.ydd);
         }
         out.finish()
     }
@@ -647,55 +647,85 @@ pub(crate) fn advance(runner: &mut DmpRunner, dmp: &Dmp, target: f64, max_step: 
 
 /// Collects runner samples into a [`Rollout`].
 ///
-/// Samples are staged row by row (sequential appends) and moved into the column-major matrices once at the
-/// end by `DMatrix::from_fn`, which writes each column sequentially into uninitialised storage (no zeroing
-/// pass, no second buffer per matrix).
+/// Samples arrive as the runners' zero-padded state (length = the weight stride, a multiple of [`LANES`])
+/// and are staged as whole 8-lane chunks (one fixed-size copy per chunk instead of a `memcpy` call per
+/// vector); `finish` transposes them into the column-major matrices, one sequential column at a time into
+/// uninitialised storage (`Vec::extend` of an exact-size iterator: no zeroing pass, no capacity checks).
+/// Fourth pass: this replaced `extend_from_slice` of unpadded rows plus `DMatrix::from_fn` (≈ 260 k of the
+/// 1.6 M instructions of a 1000-step rollout; now ≈ 90 k, docs/BENCHMARKS.md).
 pub(crate) struct RolloutWriter {
     dof: usize,
+    /// Chunks of `LANES` per sample (`stride / LANES`).
+    chunks: usize,
     times: Vec<f64>,
     phases: Vec<f64>,
-    /// Row-major (sample × DoF) while collecting.
-    positions: Vec<f64>,
-    velocities: Vec<f64>,
-    accelerations: Vec<f64>,
+    positions: Vec<[f64; LANES]>,
+    velocities: Vec<[f64; LANES]>,
+    accelerations: Vec<[f64; LANES]>,
 }
 
 impl RolloutWriter {
     pub fn new(n: usize, dof: usize) -> Self {
+        let chunks = crate::runner::padded_len(dof) / LANES;
         Self {
             dof,
+            chunks,
             times: Vec::with_capacity(n),
             phases: Vec::with_capacity(n),
-            positions: Vec::with_capacity(n * dof),
-            velocities: Vec::with_capacity(n * dof),
-            accelerations: Vec::with_capacity(n * dof),
+            positions: Vec::with_capacity(n * chunks),
+            velocities: Vec::with_capacity(n * chunks),
+            accelerations: Vec::with_capacity(n * chunks),
         }
     }
 
     #[inline]
     pub fn push(&mut self, runner: &DmpRunner) {
-        self.push_raw(
-            runner.time(),
-            runner.phase(),
-            runner.position(),
-            runner.velocity(),
-            runner.acceleration(),
-        );
+        let st = runner.state();
+        self.push_raw(runner.time(), runner.phase(), &st.y, &st.yd, &st.ydd);
     }
 
-    /// Appends one sample (`y`, `yd`, `ydd` of length `dof`).
+    /// Appends one sample; `y`, `yd`, `ydd` are padded (length `chunks · LANES`, zeros beyond `dof`).
     #[inline]
     pub fn push_raw(&mut self, time: f64, phase: f64, y: &[f64], yd: &[f64], ydd: &[f64]) {
         self.times.push(time);
         self.phases.push(phase);
-        self.positions.extend_from_slice(&y[..self.dof]);
-        self.velocities.extend_from_slice(&yd[..self.dof]);
-        self.accelerations.extend_from_slice(&ydd[..self.dof]);
+        let lanes = |c: &[f64]| -> [f64; LANES] { c.try_into().expect("lanes") };
+        if self.chunks == 1 {
+            // Up to 8 DoF: one fixed-size copy per vector.
+            self.positions.push(lanes(&y[..LANES]));
+            self.velocities.push(lanes(&yd[..LANES]));
+            self.accelerations.push(lanes(&ydd[..LANES]));
+            return;
+        }
+        let n = self.chunks * LANES;
+        for (rows, v) in
+            [(&mut self.positions, y), (&mut self.velocities, yd), (&mut self.accelerations, ydd)]
+        {
+            rows.extend(v[..n].chunks_exact(LANES).map(lanes));
+        }
     }
 
     pub fn finish(self) -> Rollout {
-        let (n, dof) = (self.times.len(), self.dof);
-        let matrix = |rows: &[f64]| DMatrix::from_fn(n, dof, |k, j| rows[k * dof + j]);
+        let (n, dof, chunks) = (self.times.len(), self.dof, self.chunks);
+        let matrix = |rows: &[[f64; LANES]]| {
+            let mut data = Vec::with_capacity(n * dof);
+            for j in 0..dof {
+                // Lane as a constant (`column::<L>`): with a runtime lane the bounds check stayed in the
+                // copy loop (9 instead of 6 instructions per entry).
+                const COLUMN: [ColumnFn; LANES] = [
+                    column::<0>,
+                    column::<1>,
+                    column::<2>,
+                    column::<3>,
+                    column::<4>,
+                    column::<5>,
+                    column::<6>,
+                    column::<7>,
+                ];
+                COLUMN[j % LANES](&rows[j / LANES..], chunks, &mut data);
+            }
+            DMatrix::from_vec(n, dof, data)
+        };
         Rollout {
             positions: matrix(&self.positions),
             velocities: matrix(&self.velocities),
@@ -703,6 +733,18 @@ impl RolloutWriter {
             times: self.times,
             phases: self.phases,
         }
+    }
+}
+
+/// Copies one DoF of staged samples into a column ([`column`] for one lane).
+type ColumnFn = fn(&[[f64; LANES]], usize, &mut Vec<f64>);
+
+/// Appends lane `L` of every `chunks`-th row (one DoF of a [`RolloutWriter`]'s staged samples) to `out`.
+fn column<const L: usize>(rows: &[[f64; LANES]], chunks: usize, out: &mut Vec<f64>) {
+    if chunks == 1 {
+        out.extend(rows.iter().map(|r| r[L]));
+    } else {
+        out.extend(rows.iter().step_by(chunks).map(|r| r[L]));
     }
 }
 

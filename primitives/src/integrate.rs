@@ -154,6 +154,19 @@ impl System {
     pub fn outputs(&self, y: &[f64], v: &[f64], goal: &[f64], f: &[f64], yd: &mut [f64], ydd: &mut [f64]) {
         let inv_t = self.inv_duration;
         let n = y.len();
+        if n == LANES {
+            // Up to 8 DoF (the common case, padded state): fixed-size arrays, no loop over chunks (≈ 60
+            // instead of 120 instructions per call; it runs once or twice per rollout sample).
+            let lanes = |s: &[f64]| -> [f64; LANES] { s[..LANES].try_into().expect("lanes") };
+            let (yc, vc, g, fc) = (lanes(y), lanes(v), lanes(goal), lanes(f));
+            let yd: &mut [f64; LANES] = (&mut yd[..LANES]).try_into().expect("lanes");
+            let ydd: &mut [f64; LANES] = (&mut ydd[..LANES]).try_into().expect("lanes");
+            for l in 0..LANES {
+                yd[l] = vc[l] * inv_t;
+                ydd[l] = self.v_dot(yc[l], vc[l], g[l], fc[l]) * inv_t;
+            }
+            return;
+        }
         let (v, goal, f, yd, ydd) = (&v[..n], &goal[..n], &f[..n], &mut yd[..n], &mut ydd[..n]);
         let split = n - n % LANES;
         for c in (0..split).step_by(LANES) {

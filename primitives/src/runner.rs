@@ -285,6 +285,11 @@ impl DmpRunner {
         self.phase_system.at_time(t, self.duration, self.time_scale)
     }
 
+    /// The padded state (for [`crate::dmp`]'s rollout writer).
+    pub(crate) fn state(&self) -> &Transform {
+        &self.state
+    }
+
     /// Back to the start: time 0, phase 1, start position and velocity, original goal.
     pub fn reset(&mut self) {
         self.time = 0.0;

@@ -221,3 +221,37 @@ fn runner_bookkeeping() {
         assert_eq!(runner.position(), &q[..]);
     }
 }
+
+/// More DoF than one 8-lane chunk (12: two chunks of padded state, the general ridge path): every rollout
+/// equals the 7-DoF one on the shared DoF (each DoF is fitted and integrated independently; the banded
+/// and dense Cholesky differ by rounding only: measured 2e-16 rad, 4e-14 rad/s, 1e-12 rad/s²), and a
+/// runner stepped by hand gives
+/// the `rollout_with` samples of all 12 DoF.
+#[test]
+fn more_than_eight_dof() {
+    let (small, large) = (reach_dmp(7), reach_dmp(12));
+    let shared = |a: &nalgebra::DMatrix<f64>, b: &nalgebra::DMatrix<f64>| {
+        common::max_abs_diff(&a.columns(0, 7).into_owned(), b)
+    };
+    let (p12, p7) = (large.rollout(1.0, 2e-3).unwrap(), small.rollout(1.0, 2e-3).unwrap());
+    assert_eq!(p12.positions.shape(), (1001, 12));
+    assert!(shared(&p12.positions, &p7.positions) < 1e-9);
+    assert!(shared(&p12.velocities, &p7.velocities) < 1e-8);
+    assert!(shared(&p12.accelerations, &p7.accelerations) < 1e-7);
+    for integrator in [Integrator::Rk4, Integrator::SemiImplicitEuler] {
+        let r = large.rollout_with(1.0, 1e-3, 0.5, integrator).unwrap();
+        assert!(
+            shared(&r.positions, &small.rollout_with(1.0, 1e-3, 0.5, integrator).unwrap().positions) < 1e-9
+        );
+        let mut runner = DmpRunner::with_integrator(&large, 1.0, integrator).unwrap();
+        for k in 1..r.len() {
+            runner.step(&large, 1e-3).unwrap();
+            for j in 0..12 {
+                assert!((runner.position()[j] - r.positions[(k, j)]).abs() < 1e-12);
+                assert!((runner.velocity()[j] - r.velocities[(k, j)]).abs() < 1e-10);
+            }
+        }
+    }
+    let at = large.rollout_at_times(1.0, &p12.times, 1e-3, Integrator::Rk4).unwrap();
+    assert!(common::max_abs_diff(&at.positions, &p12.positions) < 1e-8);
+}
