@@ -774,13 +774,19 @@ fn fit_columns(
     };
 
     // Targets of eq. 8 in the form consistent with eqs. 3-4: f = τ² ÿ + α_z τ ẏ − α_z β_z (g − y).
-    let mut targets = vec![0.0; dof * n];
+    // (Collected column by column into uninitialised capacity: no zeroing pass over the 7 × 1000 entries.)
+    let mut targets = Vec::with_capacity(dof * n);
     for (j, &g) in goal.iter().enumerate() {
-        for i in j * n..(j + 1) * n {
-            targets[i] = tau * tau * ydd[i] + az * tau * yd[i] - az * bz * (g - y[i]);
-        }
+        let r = j * n..(j + 1) * n;
+        let (y, yd, ydd) = (&y[r.clone()], &yd[r.clone()], &ydd[r]);
+        targets.extend(
+            y.iter()
+                .zip(yd)
+                .zip(ydd)
+                .map(|((y, yd), ydd)| tau * tau * ydd + az * tau * yd - az * bz * (g - y)),
+        );
     }
-    let phases: Vec<f64> = times.iter().map(|&t| phase.at_time(t, tau, 1.0)).collect();
+    let phases = phase.at_times(times, tau, 1.0);
     let design = Design::new(&basis, &phases);
     let weights = fit_weights(&basis, &design, &targets, dof, method)?;
     let dmp = Dmp::assemble(az, bz, phase, basis, duration, start, start_velocity, goal, weights);

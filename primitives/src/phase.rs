@@ -48,6 +48,22 @@ impl Phase {
         out
     }
 
+    /// [`Phase::at_time`] at every one of `times` in one vectorisable pass (the same arithmetic per
+    /// element; used for a fit's sample phases).
+    pub(crate) fn at_times(&self, times: &[f64], duration: f64, time_scale: f64) -> Vec<f64> {
+        let (alpha, scaled) = (self.alpha_x, time_scale * duration);
+        let mut out: Vec<f64> =
+            times.iter().map(|&t| crate::exp::exp_nonpositive(-alpha * t / scaled)).collect();
+        // Outside [−700, 0] `exp` takes libm (see `at_grid`).
+        for (x, &t) in out.iter_mut().zip(times) {
+            let a = -alpha * t / scaled;
+            if !(-700.0..=0.0).contains(&a) {
+                *x = a.exp();
+            }
+        }
+        out
+    }
+
     /// Inverse of [`Phase::at_time`]: the time at which the phase reaches `phase` (∈ (0, 1]).
     #[inline]
     pub fn time_at(&self, phase: f64, duration: f64, time_scale: f64) -> f64 {
