@@ -95,6 +95,23 @@ impl Stencils {
     }
 }
 
+impl Stencils {
+    /// [`Stencils::apply`] appending the `n` velocities and accelerations to `d1` and `d2` (a fit's
+    /// per-DoF columns, written once into reserved capacity instead of into zeroed buffers).
+    pub fn append(&self, y: &[f64], d1: &mut Vec<f64>, d2: &mut Vec<f64>) {
+        let n = y.len();
+        debug_assert!(self.first.len() == n && n >= 3);
+        let apply = |w: &[f64; 3], y: &[f64]| w[0] * y[0] + w[1] * y[1] + w[2] * y[2];
+        d1.push(apply(&self.first[0], &y[..3]));
+        d2.push(apply(&self.second[0], &y[..3]));
+        let interior = self.first[1..n - 1].iter().zip(&self.second[1..n - 1]).zip(y.windows(3));
+        d1.extend(interior.clone().map(|((w1, _), y)| apply(w1, y)));
+        d2.extend(interior.map(|((_, w2), y)| apply(w2, y)));
+        d1.push(apply(&self.first[n - 1], &y[n - 3..]));
+        d2.push(apply(&self.second[n - 1], &y[n - 3..]));
+    }
+}
+
 /// Second-derivative weights of the quadratic through three samples spaced `h1`, `h2`.
 fn second_weights(h1: f64, h2: f64) -> [f64; 3] {
     let s = h1 + h2;

@@ -256,12 +256,10 @@ impl Dmp {
         // Scaling may merge stamps that were distinct only in the last bits.
         validate_times(&rel, MIN_SAMPLES)?;
         let duration = duration.unwrap_or(rel[n - 1]);
-        let mut yd = vec![0.0; dof * n];
-        let mut ydd = vec![0.0; dof * n];
+        let (mut yd, mut ydd) = (Vec::with_capacity(dof * n), Vec::with_capacity(dof * n));
         let stencils = Stencils::new(&rel);
-        for j in 0..dof {
-            let r = j * n..(j + 1) * n;
-            stencils.apply(&y[r.clone()], &mut yd[r.clone()], &mut ydd[r]);
+        for y in y.chunks_exact(n) {
+            stencils.append(y, &mut yd, &mut ydd);
         }
         fit_columns(&rel, duration, dof, &y, &yd, &ydd, config, method)
     }

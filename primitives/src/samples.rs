@@ -118,7 +118,6 @@ pub(crate) fn to_columns<S: Samples + ?Sized>(
             return Err(PrimitivesError::DofMismatch { what: format!("{what} samples"), expected, got: dof });
         }
     }
-    let mut columns = vec![0.0; dof * n];
     for k in 0..n {
         let len = samples.row_len(k);
         if len != dof {
@@ -128,12 +127,21 @@ pub(crate) fn to_columns<S: Samples + ?Sized>(
                 got: len,
             });
         }
-        for j in 0..dof {
-            let v = samples.value(k, j);
-            if !v.is_finite() {
-                return Err(PrimitivesError::NonFinite { what, index: k, dof: j, value: v });
+    }
+    // One DoF at a time into reserved capacity (no zeroing pass over the `dof · n` entries); finiteness is
+    // checked afterwards in one pass, and the error names the first bad value in sample order.
+    let mut columns = Vec::with_capacity(dof * n);
+    for j in 0..dof {
+        columns.extend((0..n).map(|k| samples.value(k, j)));
+    }
+    if !columns.iter().all(|v| v.is_finite()) {
+        for k in 0..n {
+            for j in 0..dof {
+                let v = columns[j * n + k];
+                if !v.is_finite() {
+                    return Err(PrimitivesError::NonFinite { what, index: k, dof: j, value: v });
+                }
             }
-            columns[j * n + k] = v;
         }
     }
     Ok((dof, columns))

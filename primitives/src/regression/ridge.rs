@@ -249,14 +249,46 @@ impl Columns {
         let n = design.phases.len();
         let mut first = vec![usize::MAX; n_basis];
         let mut last = vec![0usize; n_basis];
-        for k in 0..n {
-            let (lo, row) = design.row(k);
-            let band = lo..lo + row.len();
-            for f in &mut first[band.clone()] {
-                *f = (*f).min(k);
+        let ends = |k: usize| (design.lo[k], design.lo[k] + (design.offset[k + 1] - design.offset[k]));
+        let monotone = (1..n).all(|k| {
+            let ((a0, b0), (a1, b1)) = (ends(k - 1), ends(k));
+            a1 >= a0 && b1 >= b0
+        });
+        if monotone {
+            // Bands moving up with the sample index (every fit: the phase decreases, the band follows it):
+            // function i is active from the first sample whose band reaches it to the last whose band
+            // starts at or below it, without gaps. Two sweeps over the samples instead of a min/max per
+            // band entry (≈ 10 k), which cost ≈ 150 k instructions per fit.
+            let mut i = 0;
+            for k in 0..n {
+                let (lo, end) = ends(k);
+                while i < end {
+                    if i >= lo {
+                        first[i] = k;
+                    }
+                    i += 1;
+                }
             }
-            // Samples come in order, so the latest one to activate a function is its last.
-            last[band].fill(k);
+            let mut i = n_basis;
+            for k in (0..n).rev() {
+                let (lo, _) = ends(k);
+                while i > lo {
+                    i -= 1;
+                    if first[i] != usize::MAX {
+                        last[i] = k;
+                    }
+                }
+            }
+        } else {
+            for k in 0..n {
+                let (lo, row) = design.row(k);
+                let band = lo..lo + row.len();
+                for f in &mut first[band.clone()] {
+                    *f = (*f).min(k);
+                }
+                // Samples come in order, so the latest one to activate a function is its last.
+                last[band].fill(k);
+            }
         }
         let mut offset = Vec::with_capacity(n_basis + 1);
         offset.push(0);
@@ -336,18 +368,24 @@ mod tests {
         const W: usize = 16;
         let normal = accumulate_banded::<W>(30, &design, &targets, dof);
         let (g2, b2) = accumulate_columns(30, &design, &targets, dof);
-        // The definition, densely: Φ row by row from the design's bands, ΦᵀΦ and ΦᵀF by nalgebra.
-        let mut phi = DMatrix::<f64>::zeros(n, 30);
-        for k in 0..n {
-            let (lo, row) = design.row(k);
-            for (a, &r) in row.iter().enumerate() {
-                phi[(k, lo + a)] = r * phases[k];
+        // The definition, densely: Φ row by row from the design's bands, ΦᵀΦ and ΦᵀF by nalgebra; for the
+        // fits' decreasing phases (bands moving up: `Columns` sweeps) and increasing ones (the general
+        // per-entry run bounds).
+        let reversed: Vec<f64> = phases.iter().rev().copied().collect();
+        for (phases, design) in [(&phases, &design), (&reversed, &Design::new(&basis, &reversed))] {
+            let mut phi = DMatrix::<f64>::zeros(n, 30);
+            for k in 0..n {
+                let (lo, row) = design.row(k);
+                for (a, &r) in row.iter().enumerate() {
+                    phi[(k, lo + a)] = r * phases[k];
+                }
             }
+            let f = DMatrix::from_column_slice(n, dof, &targets);
+            let (g_ref, b_ref) = (phi.transpose() * &phi, phi.transpose() * f);
+            let (g, b) = accumulate_columns(30, design, &targets, dof);
+            assert!((&g - &g_ref).abs().max() < 1e-12);
+            assert!((&b - &b_ref).abs().max() < 1e-9);
         }
-        let f = DMatrix::from_column_slice(n, dof, &targets);
-        let (g_ref, b_ref) = (phi.transpose() * &phi, phi.transpose() * f);
-        assert!((&g2 - &g_ref).abs().max() < 1e-12);
-        assert!((&b2 - &b_ref).abs().max() < 1e-9);
         let g1 = DMatrix::from_fn(30, 30, |i, j| {
             let (a, b) = (i.min(j), i.max(j));
             if b - a < W {
