@@ -11,18 +11,17 @@
 //! `ψ_i / Σψ = exp(m − e_i) / Σ_j exp(m − e_j)` with `m = min_j e_j`. Subtracting `m` makes the ratio immune
 //! to underflow (far from every centre all `ψ_i` underflow to 0 and the printed ratio would be 0/0).
 //!
-//! Only the **cutoff band** is evaluated: the functions with `e_i − m ≤ `[`ACTIVATION_CUTOFF`]` = 20`
-//! (contiguous around the most active one when the exponents are unimodal in `i`). Every skipped term is
-//! below `e^{−20} ≈ 2.1e−9` of the largest, and the Gaussians fall off so fast (`e_i − m` grows roughly with
-//! the square of the distance in spacings: ≈ 20, 30, 42, … for the first skipped ones) that all skipped
-//! terms together stay below `2.2e−9` of the largest on each side, so each normalised activation changes by
-//! less than `≈ 4.4e−9` and the forcing term by less than `≈ 4.4e−9 · x · max|w|` (≈ 3e−6 for the
-//! weights of a 1 rad reach, ≈ 6e−9 rad of position after division by `α_z β_z`; measured on the test
-//! reach: 1.2e−7 in f, 3e−11 rad in the rollouts, against the former wider window). The fit uses the same
-//! truncated basis, so model and data stay consistent; test `truncation_error_is_bounded`. With 50
-//! functions the band holds 5-10 (8.6 on average over the test reach's phases). The peak is found by
-//! descent from a hint (the previous peak, in control loops and fits) or from a bisection when the
-//! exponents are unimodal in `i` (always for [`Basis::new`], see `is_unimodal`), else by a full scan.
+//! Only a window of functions around the most active one is evaluated, wide enough that every skipped term
+//! has `e_i − m > `[`ACTIVATION_CUTOFF`]` = 20`: each is below `e^{−20} ≈ 2.1e−9` of the largest, and the
+//! Gaussians fall off so fast (`e_i − m` grows roughly with the square of the distance in spacings: ≈ 20,
+//! 30, 42, … for the first skipped ones) that all skipped terms together stay below `2.2e−9` of the largest
+//! on each side. Each normalised activation therefore changes by less than `≈ 4.4e−9` (measured: 2.0e−9
+//! for 50 functions, test `truncation_error_is_bounded`) and the forcing term by less than
+//! `≈ 4.4e−9 · x · max|w|` (≈ 3e−6 for the weights of a 1 rad reach, ≈ 6e−9 rad of position after division
+//! by `α_z β_z`), far below what a fit resolves. The window holds 10.5 functions on average over the test
+//! reach's phases, the cutoff band 8.6 of them; a fit's design matrix keeps only the cutoff band of each
+//! row ([`crate::regression`]). The window starts from the previous one (a hint) or from a bisection when
+//! the exponents are unimodal in `i` (always for [`Basis::new`], see `is_unimodal`), else from a full scan.
 
 use crate::error::{positive, PrimitivesError, Result};
 
@@ -57,6 +56,9 @@ pub struct Basis {
     /// Whether `e_i(x)` is unimodal in `i` for every `x ∈ [0, 1]` (true for [`Basis::new`]), which allows
     /// locating the active band by bisection instead of scanning all `N` exponents.
     unimodal: bool,
+    /// Half-width of the window of functions evaluated around the most active one: the largest half-width
+    /// of the cutoff band seen at the centres and between them (the window is widened where needed).
+    window: usize,
 }
 
 impl Basis {
@@ -87,7 +89,22 @@ impl Basis {
 
     fn with_flags(centres: Vec<f64>, widths: Vec<f64>) -> Self {
         let unimodal = is_unimodal(&centres, &widths);
-        Self { centres, widths, unimodal }
+        let mut basis = Self { centres, widths, unimodal, window: 0 };
+        if unimodal {
+            let n = basis.len();
+            let mut scratch = vec![0.0; n];
+            let step = n.div_ceil(16).max(1);
+            let mut window = 0;
+            for i in (0..n).step_by(step) {
+                let next = basis.centres[(i + 1).min(n - 1)];
+                for x in [basis.centres[i], 0.5 * (basis.centres[i] + next)] {
+                    let (lo, peak, hi, _) = basis.band_by_scan(x, &mut scratch);
+                    window = window.max(peak - lo).max(hi - peak);
+                }
+            }
+            basis.window = window;
+        }
+        basis
     }
 
     /// A basis from explicit centres and widths (as stored in a serialized DMP).
@@ -156,7 +173,7 @@ impl Basis {
 
     /// [`Basis::activate`] starting the search at `hint` (e.g. the previous [`Band::peak`] when the phase
     /// moves little between calls, as in a control loop); the result does not depend on the hint.
-    #[inline(always)]
+    #[inline]
     pub fn activate_near(&self, phase: f64, hint: Option<usize>, scratch: &mut [f64]) -> Band {
         let n = self.centres.len();
         let scratch = &mut scratch[..n];
@@ -191,7 +208,7 @@ impl Basis {
     /// Band for unimodal exponents: start at `hint` (or bisect for the centres around `phase`), descend
     /// to the minimum, then widen while `e_i ≤ m + cutoff`. Writes the band's activations `exp(m − e_i)`
     /// into `scratch`.
-    #[inline(always)]
+    #[inline]
     fn band_by_descent(
         &self,
         phase: f64,
@@ -228,37 +245,23 @@ impl Basis {
             i += 1;
             m = e;
         }
-        // The cutoff band {e_i ≤ m + cutoff} is contiguous around the peak (unimodality): scan outwards from
-        // the peak, storing the exponents, until the first function beyond the cutoff on each side; then
-        // one vectorisable loop of exponentials over exactly the band.
-        //
-        // Why (fourth pass): the former fixed window of ±5 functions around the peak (the widest band over
-        // the phase range), widened at its edges, evaluated 10.5 exponentials per phase on the test reach
-        // where the band holds 8.6, and every row of the design, the Gram band and the forcing sum
-        // carried the extra entries; trimming the window afterwards cost as much as it saved. The scan
-        // touches each band function once (≈ 8 instructions) plus one beyond each edge.
+        // A window of ±`window` functions around the peak, widened until its edges are beyond the cutoff
+        // (by unimodality everything outside is then beyond it too); its exponents are computed in one
+        // branch-free, vectorisable loop.
         let limit = m + ACTIVATION_CUTOFF;
-        scratch[i] = m;
-        let mut lo = i;
-        while lo > 0 {
-            let e = self.exponent(lo - 1, phase);
-            if e > limit {
-                break;
-            }
+        let mut lo = i.saturating_sub(self.window);
+        let mut hi = (i + self.window).min(n - 1);
+        while lo > 0 && self.exponent(lo, phase) <= limit {
             lo -= 1;
-            scratch[lo] = e;
         }
-        let mut hi = i;
-        while hi + 1 < n {
-            let e = self.exponent(hi + 1, phase);
-            if e > limit {
-                break;
-            }
+        while hi + 1 < n && self.exponent(hi, phase) <= limit {
             hi += 1;
-            scratch[hi] = e;
         }
-        for s in &mut scratch[lo..=hi] {
-            *s = crate::exp::exp_nonpositive(m - *s);
+        // Exponents and activations of the window in one branch-free, vectorisable loop.
+        let (c, h) = (&self.centres[lo..=hi], &self.widths[lo..=hi]);
+        for ((s, &c), &h) in scratch[lo..=hi].iter_mut().zip(c).zip(h) {
+            let d = phase - c;
+            *s = crate::exp::exp_nonpositive(m - h * d * d);
         }
         (lo, i, hi, m)
     }
@@ -384,9 +387,9 @@ mod tests {
                 let slow = b.band_by_scan(x, &mut s2);
                 for hint in [None, Some(0), Some(n / 2), Some(n - 1)] {
                     let fast = b.band_by_descent(x, hint, &mut s1);
-                    // Exactly the cutoff band; the minimum may differ by rounding where exponents tie
-                    // (x = 0).
-                    assert!(fast.0 == slow.0 && fast.2 == slow.2, "n = {n}, x = {x}, hint {hint:?}");
+                    // The window contains the cutoff band; the minimum may differ by rounding where
+                    // exponents tie (x = 0).
+                    assert!(fast.0 <= slow.0 && fast.2 >= slow.2, "n = {n}, x = {x}, hint {hint:?}");
                     assert!((fast.3 - slow.3).abs() <= 1e-9 * slow.3.max(1.0));
                 }
             }

@@ -70,12 +70,24 @@ impl Design {
         let mut sum_and_min = Vec::with_capacity(n);
         offset.push(0);
         let mut hint = None;
+        // Rows keep only the cutoff band of the evaluated window (`exp(m − e_i) ≥ e^{−20}`, see
+        // [`crate::basis`]): 8.6 instead of 10.5 entries per sample on the test reach, so the Gram band, `Φᵀ F`
+        // and the fit report's forcing sums do ≈ 20 % less work (fourth pass: ridge fit 236 → 196 µs, fastest of 300,
+        // together with the column dot products). The dropped entries are below 2.1e−9 of the row's
+        // largest, the same order as the window's own truncation. Counted without branches (they are a
+        // prefix and a suffix of the window: the activations rise towards the peak).
+        let threshold = crate::exp::exp_nonpositive(-crate::basis::ACTIVATION_CUTOFF);
         for &x in phases {
             let band = basis.activate_near(x, hint, &mut scratch);
             hint = Some(band.peak);
+            let window = &scratch[band.lo..=band.hi];
+            let split = band.peak - band.lo;
+            let below = |s: &[f64]| s.iter().map(|&a| usize::from(a < threshold)).sum::<usize>();
+            let (first, last) = (below(&window[..split]), below(&window[split + 1..]));
+            let row_lo = band.lo + first;
             let inv = 1.0 / band.sum;
-            values.extend(scratch[band.lo..=band.hi].iter().map(|a| a * inv));
-            lo.push(band.lo);
+            values.extend(scratch[row_lo..=band.hi - last].iter().map(|a| a * inv));
+            lo.push(row_lo);
             offset.push(values.len());
             sum_and_min.push((band.sum, band.min_exponent));
         }
