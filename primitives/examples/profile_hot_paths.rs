@@ -36,8 +36,13 @@ fn main() {
     let (dmp, report) = Dmp::fit(&times, &samples, &config, Regression::default()).expect("fit");
     let dt = DURATION / 1000.0;
     let phases: Vec<f64> = (0..1000).map(|k| 0.998f64.powi(k)).collect();
+    // `PROFILE_TIMES=1`: also print the fastest and the median wall time of the iterations (on a shared
+    // machine the fastest of many is the best estimate of the uncontended time).
+    let timed = std::env::var_os("PROFILE_TIMES").is_some();
+    let mut elapsed = Vec::with_capacity(if timed { iterations } else { 0 });
     let mut check = 0.0;
     for _ in 0..iterations {
+        let start = timed.then(std::time::Instant::now);
         check += match what.as_str() {
             "fit" => Dmp::fit(black_box(&times), black_box(&samples), &config, Regression::default())
                 .expect("fit")
@@ -91,6 +96,17 @@ fn main() {
                 "unknown workload {other}: fit, lwr, rollout, euler, rk4, activate, forcing, step_rk4 or step_euler"
             ),
         };
+        if let Some(start) = start {
+            elapsed.push(start.elapsed().as_secs_f64());
+        }
+    }
+    if timed && !elapsed.is_empty() {
+        elapsed.sort_by(f64::total_cmp);
+        println!(
+            "{what}: fastest {:.2} µs, median {:.2} µs per iteration ({iterations} iterations)",
+            elapsed[0] * 1e6,
+            elapsed[elapsed.len() / 2] * 1e6
+        );
     }
     println!("{what} x{iterations}: check {check:.17e}, fit rmse {:.3e}", report.worst_rmse());
 }

@@ -352,7 +352,8 @@ mod tests {
     /// The truncation bound of the module doc: every normalised activation within 4.4e−9 of the full
     /// (untruncated) evaluation and every skipped function beyond the cutoff, on a fine phase grid beyond
     /// both ends of the centres; for 50 functions, and a coarse (10) and fine (200) basis. Measured worst
-    /// differences: 1.5e−9 (10), 2.0e−9 (50), 1.9e−9 (200).
+    /// differences of the evaluated window: 2.8e−16 (10), 5.2e−13 (50), 1.0e−13 (200); the fit's design
+    /// rows, cut to the cutoff band, are checked in `regression::tests::design_rows_within_the_bound`.
     #[test]
     fn truncation_error_is_bounded() {
         for n in [10, 50, 200] {

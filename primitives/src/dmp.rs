@@ -650,7 +650,7 @@ pub(crate) fn advance(runner: &mut DmpRunner, dmp: &Dmp, target: f64, max_step: 
 /// vector); `finish` transposes them into the column-major matrices, one sequential column at a time into
 /// uninitialised storage (`Vec::extend` of an exact-size iterator: no zeroing pass, no capacity checks).
 /// Fourth pass: this replaced `extend_from_slice` of unpadded rows plus `DMatrix::from_fn` (≈ 260 k of the
-/// 1.6 M instructions of a 1000-step rollout; now ≈ 90 k, docs/BENCHMARKS.md).
+/// 1.6 M instructions of a 1000-step rollout; now ≈ 150 k; time unchanged within noise, docs/BENCHMARKS.md).
 pub(crate) struct RolloutWriter {
     dof: usize,
     /// Chunks of `LANES` per sample (`stride / LANES`).

@@ -71,11 +71,11 @@ impl Design {
         offset.push(0);
         let mut hint = None;
         // Rows keep only the cutoff band of the evaluated window (`exp(m − e_i) ≥ e^{−20}`, see
-        // [`crate::basis`]): 8.6 instead of 10.5 entries per sample on the test reach, so the Gram band, `Φᵀ F`
-        // and the fit report's forcing sums do ≈ 20 % less work (fourth pass: ridge fit 236 → 196 µs, fastest of 300,
-        // together with the column dot products). The dropped entries are below 2.1e−9 of the row's
-        // largest, the same order as the window's own truncation. Counted without branches (they are a
-        // prefix and a suffix of the window: the activations rise towards the peak).
+        // [`crate::basis`]): 8.6 instead of 10.5 entries per sample on the test reach, so the Gram band,
+        // `Φᵀ F` and the fit report's forcing sums do ≈ 20 % less work (fourth pass, together with the
+        // column dot products: ridge fit 236 → 196 µs, fastest of 300). The dropped entries are below
+        // 2.1e−9 of the row's largest, the same order as the window's own truncation. Counted without
+        // branches (they are a prefix and a suffix of the window: the activations rise towards the peak).
         let threshold = crate::exp::exp_nonpositive(-crate::basis::ACTIVATION_CUTOFF);
         for &x in phases {
             let band = basis.activate_near(x, hint, &mut scratch);
@@ -119,5 +119,43 @@ pub(crate) fn fit_weights(
     match method {
         Regression::Ridge { lambda } => ridge::fit(basis.len(), design, targets, dof, lambda),
         Regression::Lwr => Ok(lwr::fit(basis.len(), design, targets, dof)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The design rows keep the cutoff band of each sample: every entry within 4.4e−9 of the full,
+    /// untruncated normalised activation (the bound of [`crate::basis`]), every dropped function beyond
+    /// the cutoff, for 10, 50 and 200 functions on fine phase grids. Measured worst differences: 1.5e−9
+    /// (10), 2.0e−9 (50), 1.9e−9 (200).
+    #[test]
+    fn design_rows_within_the_bound() {
+        for n_basis in [10, 50, 200] {
+            let basis = Basis::new(n_basis, 2.0, 1.0).unwrap();
+            let phases: Vec<f64> = (0..=4000).map(|k| (-2.5 * k as f64 / 4000.0).exp()).collect();
+            let design = Design::new(&basis, &phases);
+            let mut worst = 0.0f64;
+            for (k, &x) in phases.iter().enumerate() {
+                let e: Vec<f64> = (0..n_basis)
+                    .map(|i| basis.widths()[i] * (x - basis.centres()[i]) * (x - basis.centres()[i]))
+                    .collect();
+                let m = e.iter().copied().fold(f64::INFINITY, f64::min);
+                let full: Vec<f64> = e.iter().map(|e| (m - e).exp()).collect();
+                let s: f64 = full.iter().sum();
+                let (lo, row) = design.row(k);
+                for i in 0..n_basis {
+                    let kept = i >= lo && i < lo + row.len();
+                    let value = if kept { row[i - lo] } else { 0.0 };
+                    worst = worst.max((full[i] / s - value).abs());
+                    if !kept {
+                        let beyond = e[i] - m > crate::basis::ACTIVATION_CUTOFF * (1.0 - 1e-12);
+                        assert!(beyond, "{n_basis} functions, x = {x}: function {i} dropped");
+                    }
+                }
+            }
+            assert!(worst < 4.4e-9, "{n_basis} functions: worst difference {worst:e}");
+        }
     }
 }
