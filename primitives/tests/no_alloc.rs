@@ -1,9 +1,16 @@
 //! The real-time `step()` never allocates: a counting global allocator (in its own test binary, so it does
 //! not affect the other tests) sees zero allocations during thousands of steps of every runner.
+//!
+//! Only allocations of the test's own thread (the one calling `step()`) are counted. Counting the whole
+//! process, loaded parallel runs of the suite failed now and then with 4 allocations during the RK4 steps
+//! (2026-12-15: in 1 of 7 and 1 of 8 full `cargo nextest` runs, with the crate's code before and after the
+//! fourth speed pass alike); counting this thread only, 0 of 15 runs at load 3-3.7 — the allocations
+//! came from another thread of the test harness, not from `step()`.
 
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use primitives::{Cmp, CmpRunner, Dmp, DmpConfig, DmpRunner, Integrator, Regression};
@@ -12,9 +19,20 @@ struct Counting;
 
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+thread_local! {
+    /// Whether this thread's allocations are counted (const-initialised: reading it never allocates).
+    static COUNTED: Cell<bool> = const { Cell::new(false) };
+}
+
+fn count() {
+    if COUNTED.with(Cell::get) {
+        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+    }
+}
+
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.alloc(layout) }
     }
@@ -23,7 +41,7 @@ unsafe impl GlobalAlloc for Counting {
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: forwarded unchanged to the system allocator.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -35,6 +53,7 @@ static GLOBAL: Counting = Counting;
 /// One test only: the counter is global to the process.
 #[test]
 fn step_does_not_allocate() {
+    COUNTED.with(|c| c.set(true));
     let (times, samples) = common::reach_samples(1000, 2.0, 7);
     let (mut cmp, _) = Cmp::fit(&times, &samples, &DmpConfig::default(), Regression::default()).unwrap();
     let torques: Vec<Vec<f64>> = samples.iter().map(|q| q.iter().map(|v| 20.0 * v.sin()).collect()).collect();
