@@ -66,8 +66,12 @@ impl Stencils {
         for k in 1..n - 1 {
             let (h1, h2) = (times[k] - times[k - 1], times[k + 1] - times[k]);
             let s = h1 + h2;
-            first.push([-h2 / (h1 * s), (h2 - h1) / (h1 * h2), h1 / (h2 * s)]);
-            second.push(second_weights(h1, h2));
+            // One division per sample: with d = 1/(h1 h2 s), 1/(h1 s) = h2 d, 1/(h1 h2) = s d and
+            // 1/(h2 s) = h1 d (six `divsd` per sample were ≈ 3 % of a 1000-sample fit; the weights move by
+            // an ulp or two).
+            let d = 1.0 / (h1 * h2 * s);
+            first.push([-h2 * h2 * d, (h2 - h1) * s * d, h1 * h1 * d]);
+            second.push([2.0 * h2 * d, -2.0 * s * d, 2.0 * h1 * d]);
         }
         // End: quadratic through samples n−3, n−2, n−1 differentiated at t_{n−1}.
         let (h1, h2) = (times[n - 2] - times[n - 3], times[n - 1] - times[n - 2]);

@@ -455,6 +455,9 @@ impl Dmp {
         let st = &mut state;
         out.push_raw(0.0, phases[0], &st.y, &st.yd, &st.ydd);
         let inv_t = 1.0 / t_scaled;
+        // 1.5 / h once: a division per DoF and pair (8 × 500 `divsd`, ≈ 4 % of the rollout's time on this
+        // machine) became a multiplication (the results move by an ulp).
+        let slope = 1.5 / h;
         let mut k = 0;
         while k + 2 <= steps {
             let (x1, x2) = (phases[k + 1], phases[k + 2]);
@@ -468,7 +471,7 @@ impl Dmp {
                 let (p0, p1) = (y0[j], st.y[j]);
                 let (m0, m1) = (v0[j] * inv_t, st.v[j] * inv_t);
                 ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
-                ydm[j] = 1.5 * (p1 - p0) / h - 0.25 * (m0 + m1);
+                ydm[j] = slope * (p1 - p0) - 0.25 * (m0 + m1);
                 // The acceleration at the middle follows from eq. 10 with the interpolated state (v = T ẏ).
                 vm[j] = ydm[j] * t_scaled;
             }
@@ -853,9 +856,11 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
             vel0.copy_from_slice(&vel[..dof]);
             let step = times[k + 2] - times[k];
             propagator.step(&mut pos, &mut vel, &gy, &gv, &f0, &fm, &f1);
+            // H / (8 τ) once per pair instead of a division per DoF.
+            let c = step / (8.0 * tau);
             for j in 0..dof {
                 // Cubic Hermite at the middle: (p0 + p1)/2 + H (ṗ0 − ṗ1)/8, with ṗ = v / τ.
-                middle[j] = 0.5 * (pos0[j] + pos[j]) + step / 8.0 * (vel0[j] - vel[j]) / tau;
+                middle[j] = 0.5 * (pos0[j] + pos[j]) + c * (vel0[j] - vel[j]);
             }
             record(k + 1, &middle);
             record(k + 2, &pos);
