@@ -1,11 +1,12 @@
 //! Runs one hot path of the benchmarks a fixed number of times, for instruction counting with
 //! `valgrind --tool=callgrind` (see docs/BENCHMARKS.md, "## primitives"):
-//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4|activate|forcing [iterations]`
-//! (`activate` and `forcing`: 1000 calls per iteration).
+//! `cargo run --release -p primitives --example profile_hot_paths -- fit|lwr|rollout|euler|rk4|activate|forcing|step_rk4|step_euler [iterations]`
+//! (`activate`, `forcing` and the `step_*` workloads: 1000 calls per iteration; `step_*` are
+//! `DmpRunner::step` of 1 ms, reset at the end of the movement as in the benchmarks).
 
 use std::hint::black_box;
 
-use primitives::{Dmp, DmpConfig, Integrator, Regression};
+use primitives::{Dmp, DmpConfig, DmpRunner, Integrator, Regression};
 
 const DOF: usize = 7;
 const SAMPLES: usize = 1000;
@@ -35,8 +36,13 @@ fn main() {
     let (dmp, report) = Dmp::fit(&times, &samples, &config, Regression::default()).expect("fit");
     let dt = DURATION / 1000.0;
     let phases: Vec<f64> = (0..1000).map(|k| 0.998f64.powi(k)).collect();
+    // `PROFILE_TIMES=1`: also print the fastest and the median wall time of the iterations (on a shared
+    // machine the fastest of many is the best estimate of the uncontended time).
+    let timed = std::env::var_os("PROFILE_TIMES").is_some();
+    let mut elapsed = Vec::with_capacity(if timed { iterations } else { 0 });
     let mut check = 0.0;
     for _ in 0..iterations {
+        let start = timed.then(std::time::Instant::now);
         check += match what.as_str() {
             "fit" => Dmp::fit(black_box(&times), black_box(&samples), &config, Regression::default())
                 .expect("fit")
@@ -72,8 +78,35 @@ fn main() {
                     })
                     .sum()
             }
-            other => panic!("unknown workload {other}: fit, lwr, rollout, euler, rk4, activate or forcing"),
+            "step_rk4" | "step_euler" => {
+                let integrator =
+                    if what == "step_rk4" { Integrator::Rk4 } else { Integrator::SemiImplicitEuler };
+                let mut runner = DmpRunner::with_integrator(&dmp, 1.0, integrator).expect("runner");
+                let mut sum = 0.0;
+                for _ in 0..1000 {
+                    if runner.is_finished() {
+                        runner.reset();
+                    }
+                    runner.step(black_box(&dmp), 1e-3).expect("step");
+                    sum += runner.position()[0];
+                }
+                sum
+            }
+            other => panic!(
+                "unknown workload {other}: fit, lwr, rollout, euler, rk4, activate, forcing, step_rk4 or step_euler"
+            ),
         };
+        if let Some(start) = start {
+            elapsed.push(start.elapsed().as_secs_f64());
+        }
+    }
+    if timed && !elapsed.is_empty() {
+        elapsed.sort_by(f64::total_cmp);
+        println!(
+            "{what}: fastest {:.2} µs, median {:.2} µs per iteration ({iterations} iterations)",
+            elapsed[0] * 1e6,
+            elapsed[elapsed.len() / 2] * 1e6
+        );
     }
     println!("{what} x{iterations}: check {check:.17e}, fit rmse {:.3e}", report.worst_rmse());
 }

@@ -12,13 +12,16 @@
 //! to underflow (far from every centre all `ψ_i` underflow to 0 and the printed ratio would be 0/0).
 //!
 //! Only a window of functions around the most active one is evaluated, wide enough that every skipped term
-//! has `e_i − m > `[`ACTIVATION_CUTOFF`]` = 20`: each contributes less than `e^{−20} ≈ 2e−9` of the largest
-//! (and the Gaussians fall off so fast that only the one or two next to the window come near that). The
-//! forcing term therefore changes by less than `≈ 4e−9 · max|w|` (≈ 3e−6 for the weights of a 1 rad reach,
-//! ≈ 6e−9 rad of position after division by `α_z β_z`), far below what a fit resolves; the fit uses the
-//! same truncated basis, so model and data stay consistent. About 9 of 50 exponentials are evaluated. The
-//! window starts from the previous one (a hint) or from a bisection when the exponents are unimodal in `i`
-//! (always for [`Basis::new`], see `is_unimodal`), else from a full scan.
+//! has `e_i − m > `[`ACTIVATION_CUTOFF`]` = 20`: each is below `e^{−20} ≈ 2.1e−9` of the largest, and the
+//! Gaussians fall off so fast (`e_i − m` grows roughly with the square of the distance in spacings: ≈ 20,
+//! 30, 42, … for the first skipped ones) that all skipped terms together stay below `2.2e−9` of the largest
+//! on each side. Each normalised activation therefore changes by less than `≈ 4.4e−9` (measured: 2.0e−9
+//! for 50 functions, test `truncation_error_is_bounded`) and the forcing term by less than
+//! `≈ 4.4e−9 · x · max|w|` (≈ 3e−6 for the weights of a 1 rad reach, ≈ 6e−9 rad of position after division
+//! by `α_z β_z`), far below what a fit resolves. The window holds 10.5 functions on average over the test
+//! reach's phases, the cutoff band 8.6 of them; a fit's design matrix keeps only the cutoff band of each
+//! row ([`crate::regression`]). The window starts from the previous one (a hint) or from a bisection when
+//! the exponents are unimodal in `i` (always for [`Basis::new`], see `is_unimodal`), else from a full scan.
 
 use crate::error::{positive, PrimitivesError, Result};
 
@@ -346,18 +349,31 @@ mod tests {
         }
     }
 
+    /// The truncation bound of the module doc: every normalised activation within 4.4e−9 of the full
+    /// (untruncated) evaluation and every skipped function beyond the cutoff, on a fine phase grid beyond
+    /// both ends of the centres; for 50 functions, and a coarse (10) and fine (200) basis. Measured worst
+    /// differences of the evaluated window: 2.8e−16 (10), 5.2e−13 (50), 1.0e−13 (200); the fit's design
+    /// rows, cut to the cutoff band, are checked in `regression::tests::design_rows_within_the_bound`.
     #[test]
-    fn truncation_matches_full_evaluation() {
-        let b = Basis::new(50, 2.0, 1.0).unwrap();
-        for k in 0..=100 {
-            let x = (-2.0 * k as f64 / 100.0).exp();
-            let full: Vec<f64> = (0..50).map(|i| b.psi(i, x)).collect();
-            let s: f64 = full.iter().sum();
-            let trunc = b.normalized(x);
-            for i in 0..50 {
-                // Skipped terms are < e^{-20} ≈ 2e-9 of the largest (module doc).
-                assert!((full[i] / s - trunc[i]).abs() < 5e-9);
+    fn truncation_error_is_bounded() {
+        for n in [10, 50, 200] {
+            let b = Basis::new(n, 2.0, 1.0).unwrap();
+            let mut worst = 0.0f64;
+            for k in 0..=4000 {
+                let x = (-2.5 * k as f64 / 4000.0).exp();
+                let e: Vec<f64> = (0..n).map(|i| b.exponent(i, x)).collect();
+                let m = e.iter().copied().fold(f64::INFINITY, f64::min);
+                let full: Vec<f64> = e.iter().map(|e| (m - e).exp()).collect();
+                let s: f64 = full.iter().sum();
+                let trunc = b.normalized(x);
+                for i in 0..n {
+                    worst = worst.max((full[i] / s - trunc[i]).abs());
+                    if trunc[i] == 0.0 {
+                        assert!(e[i] - m > ACTIVATION_CUTOFF, "n = {n}, x = {x}: function {i} skipped");
+                    }
+                }
             }
+            assert!(worst < 4.4e-9, "n = {n}: worst normalised difference {worst:e}");
         }
     }
 

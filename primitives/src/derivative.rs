@@ -66,8 +66,12 @@ impl Stencils {
         for k in 1..n - 1 {
             let (h1, h2) = (times[k] - times[k - 1], times[k + 1] - times[k]);
             let s = h1 + h2;
-            first.push([-h2 / (h1 * s), (h2 - h1) / (h1 * h2), h1 / (h2 * s)]);
-            second.push(second_weights(h1, h2));
+            // One division per sample: with d = 1/(h1 h2 s), 1/(h1 s) = h2 d, 1/(h1 h2) = s d and
+            // 1/(h2 s) = h1 d (six `divsd` per sample were ≈ 3 % of a 1000-sample fit; the weights move by
+            // an ulp or two).
+            let d = 1.0 / (h1 * h2 * s);
+            first.push([-h2 * h2 * d, (h2 - h1) * s * d, h1 * h1 * d]);
+            second.push([2.0 * h2 * d, -2.0 * s * d, 2.0 * h1 * d]);
         }
         // End: quadratic through samples n−3, n−2, n−1 differentiated at t_{n−1}.
         let (h1, h2) = (times[n - 2] - times[n - 3], times[n - 1] - times[n - 2]);
@@ -92,6 +96,23 @@ impl Stencils {
         }
         d1[n - 1] = apply(&self.first[n - 1], &y[n - 3..]);
         d2[n - 1] = apply(&self.second[n - 1], &y[n - 3..]);
+    }
+}
+
+impl Stencils {
+    /// [`Stencils::apply`] appending the `n` velocities and accelerations to `d1` and `d2` (a fit's
+    /// per-DoF columns, written once into reserved capacity instead of into zeroed buffers).
+    pub fn append(&self, y: &[f64], d1: &mut Vec<f64>, d2: &mut Vec<f64>) {
+        let n = y.len();
+        debug_assert!(self.first.len() == n && n >= 3);
+        let apply = |w: &[f64; 3], y: &[f64]| w[0] * y[0] + w[1] * y[1] + w[2] * y[2];
+        d1.push(apply(&self.first[0], &y[..3]));
+        d2.push(apply(&self.second[0], &y[..3]));
+        let interior = self.first[1..n - 1].iter().zip(&self.second[1..n - 1]).zip(y.windows(3));
+        d1.extend(interior.clone().map(|((w1, _), y)| apply(w1, y)));
+        d2.extend(interior.map(|((_, w2), y)| apply(w2, y)));
+        d1.push(apply(&self.first[n - 1], &y[n - 3..]));
+        d2.push(apply(&self.second[n - 1], &y[n - 3..]));
     }
 }
 
