@@ -45,4 +45,28 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         assert!(line.ends_with("| ok |"), "{line}");
     }
     assert!(std::fs::read_to_string(out.join("table1.md")).unwrap().contains("(0.306)"));
+
+    // The MCAP of all the experiment's traffic, read by the independent Python readers: every channel has
+    // a schema and every message decodes; the robot's streams, the executor's tracking and the stages'
+    // JSON publications are there.
+    let traffic = out.join("traffic.mcap");
+    let script = root.join("plant-sim/tests/python/check_mcap.py");
+    let check =
+        Command::new("python3").arg(script).arg(&traffic).output().expect(
+            "python3 with mcap and mcap-ros2-support is required: pip install -r .ci/requirements.txt",
+        );
+    assert!(check.status.success(), "check_mcap.py: {}", String::from_utf8_lossy(&check.stderr));
+    let seen: serde_json::Value = serde_json::from_slice(&check.stdout).unwrap();
+    let channels = seen["channels"].as_array().unwrap();
+    for c in channels {
+        assert!(c["schema_bytes"].as_u64().unwrap() > 0, "{c}");
+    }
+    let decoded = |topic: &str| {
+        channels.iter().find(|c| c["topic"] == topic).and_then(|c| c["decoded"].as_u64()).unwrap_or(0)
+    };
+    // Teaching, learning at three κ and every evaluation: far more than 50 s of 1 kHz periods.
+    assert!(decoded("reach/robot/lwr/state") > 50_000, "{seen}");
+    assert!(decoded("reach/robot/lwr/command") > 50_000, "{seen}");
+    assert!(decoded("reach/executor/lwr/tracking") > 1_000, "{seen}");
+    assert!(stdout.contains("traffic.mcap"), "{stdout}");
 }
