@@ -5,6 +5,7 @@
 //! - [`experiment`]: teach, learn, run — the steps of the paper, over zenoh.
 
 pub mod experiment;
+pub mod figures;
 pub mod paper;
 pub mod record;
 pub mod report;

@@ -1,0 +1,118 @@
+//! Renders the four figures of `reach paper` from synthetic but realistic data — two intersecting
+//! minimum-jerk reaching movements of the LWR 4+, two synthesized ones switching from one to the other,
+//! e(t) shaped like the joint speed squared at the paper's magnitudes — without any stage running:
+//!
+//! ```text
+//! cargo run -p reach --example figures -- /tmp/figures-sample
+//! ```
+
+use std::path::PathBuf;
+
+use plant_sim::RobotModel;
+use reach::figures::{
+    controller_label, write_paper_figures, JointPath, PaperFigures, PathKind, Series, TaskRuns, TimeAxis,
+};
+
+/// Minimum-jerk blend s(τ) = 10τ³ − 15τ⁴ + 6τ⁵ and its derivative.
+fn min_jerk(tau: f64) -> (f64, f64) {
+    let t = tau.clamp(0.0, 1.0);
+    (t * t * t * (10.0 + t * (-15.0 + 6.0 * t)), 30.0 * t * t * (1.0 - t) * (1.0 - t))
+}
+
+fn lerp(a: &[f64], b: &[f64], s: f64) -> Vec<f64> {
+    a.iter().zip(b).map(|(a, b)| a + (b - a) * s).collect()
+}
+
+/// A reproducible noise in [−1, 1].
+struct Noise(u64);
+impl Noise {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((self.0 >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    }
+}
+
+/// e(t) of a run of `duration` s: `level` × (speed profile² + a floor) with noise [rad²].
+fn tracking(label: &str, duration: f64, level: f64, seed: u64) -> Series {
+    let mut noise = Noise(seed);
+    let n = (duration * 200.0) as usize;
+    let time: Vec<f64> = (0..=n).map(|k| k as f64 / 200.0).collect();
+    let values = time
+        .iter()
+        .map(|t| {
+            let (_, v) = min_jerk(t / duration);
+            level * (v * v / 3.5 + 0.04) * (1.0 + 0.35 * noise.next())
+                + if *t == 0.0 { -level * 0.04 } else { 0.0 }
+        })
+        .map(|v: f64| v.max(0.0))
+        .collect();
+    Series::new(label, time, values)
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "/tmp/figures-sample".into()));
+    let model = RobotModel::lwr4plus();
+    let a_start = [-0.9, 0.5, 0.1, -1.3, 0.0, 0.9, 0.0];
+    let a_goal = [0.8, 0.9, -0.2, -0.8, 0.2, 0.6, 0.3];
+    let b_start = [0.7, 0.4, 0.3, -1.5, -0.2, 0.8, 0.0];
+    let b_goal = [-0.6, 1.0, -0.1, -0.7, 0.1, 0.5, -0.3];
+    let path = |start: &[f64], goal: &[f64]| -> Vec<Vec<f64>> {
+        (0..=240).map(|k| lerp(start, goal, min_jerk(k as f64 / 240.0).0)).collect()
+    };
+    let (a, b) = (path(&a_start, &a_goal), path(&b_start, &b_goal));
+    // A synthesized movement: along one demonstration, then switching smoothly onto the other.
+    let switch = |p: &[Vec<f64>], q: &[Vec<f64>]| -> Vec<Vec<f64>> {
+        p.iter()
+            .zip(q)
+            .enumerate()
+            .map(|(k, (p, q))| lerp(p, q, min_jerk((k as f64 / 240.0 - 0.35) / 0.3).0))
+            .collect()
+    };
+    let paths = vec![
+        JointPath::from_rows("Task1 (demonstrated)", PathKind::Demonstrated, &a)?,
+        JointPath::from_rows("Task2 (demonstrated)", PathKind::Demonstrated, &b)?,
+        JointPath::from_rows("Task12 (synthesized)", PathKind::Synthesized, &switch(&a, &b))?,
+        JointPath::from_rows("Task21 (synthesized)", PathKind::Synthesized, &switch(&b, &a))?,
+    ];
+    use executor::controller::Controller::{High, Low, LowWithFeedForward};
+    let demonstrated_runs = ["Task1", "Task2"]
+        .iter()
+        .enumerate()
+        .map(|(i, task)| {
+            let s = 10 * i as u64;
+            TaskRuns::new(
+                *task,
+                vec![
+                    tracking(controller_label(High), 2.4, 5.6e-5, s + 1),
+                    tracking(controller_label(Low), 2.4, 3.6e-3, s + 2),
+                    tracking(controller_label(LowWithFeedForward), 2.4, 4.2e-4, s + 3),
+                ],
+            )
+        })
+        .collect();
+    let synthesized_runs = ["Task12", "Task21"]
+        .iter()
+        .enumerate()
+        .map(|(i, task)| {
+            let runs = [1.0, 2.0, 3.0]
+                .iter()
+                .map(|&k: &f64| {
+                    tracking(&format!("κ = {k}"), 2.4 * k, 7e-4 / k.sqrt(), 100 + 10 * i as u64 + k as u64)
+                })
+                .collect();
+            TaskRuns::new(*task, runs)
+        })
+        .collect();
+    let figures = PaperFigures { demonstrated_runs, synthesized_runs, paths, time_axis: TimeAxis::Seconds };
+    for p in write_paper_figures(&dir, &model, &figures)? {
+        println!("{}", p.display());
+    }
+    let normalised = PaperFigures { time_axis: TimeAxis::Normalised, ..figures };
+    reach::figures::synthesized_tracking(
+        &dir.join("fig6_synthesized_normalised.png"),
+        &normalised.synthesized_runs,
+        TimeAxis::Normalised,
+    )?;
+    println!("{}", dir.join("fig6_synthesized_normalised.png").display());
+    Ok(())
+}
