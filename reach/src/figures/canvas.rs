@@ -36,6 +36,19 @@ pub enum Align {
     End,
 }
 
+/// Size [px], anchor, orientation and colour of a text.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TextStyle {
+    pub size: f64,
+    /// Alignment along the text.
+    pub h: Align,
+    /// Alignment across the text (of the line box, ascent to descent).
+    pub v: Align,
+    /// Turned 90° counter-clockwise (a y-axis title).
+    pub rotated: bool,
+    pub color: Rgb,
+}
+
 /// A coverage layer: each primitive of one stroke takes the maximum coverage, so overlapping segments of
 /// a polyline do not darken each other; the layer is composited once.
 struct Mask {
@@ -68,7 +81,7 @@ impl Mask {
     fn span(lo: f64, hi: f64, clip_lo: f64, clip_hi: f64) -> Option<(usize, usize)> {
         let lo = lo.max(clip_lo).floor();
         let hi = hi.min(clip_hi).ceil();
-        (hi > lo).then(|| (lo as usize, hi as usize))
+        (hi > lo).then_some((lo as usize, hi as usize))
     }
 
     /// A segment of half-width `hw` with round caps, clipped to `clip`.
@@ -264,18 +277,9 @@ impl Canvas {
         (w, (font.ascent() - font.descent()) as f64)
     }
 
-    /// Draws `text` at `size` pixels with its anchor at `at`; `rotated` turns it 90° counter-clockwise
-    /// (a y-axis title). Vertical alignment is of the line box (ascent to descent).
-    pub fn text(
-        &mut self,
-        text: &str,
-        at: (f64, f64),
-        size: f64,
-        h: Align,
-        v: Align,
-        rotated: bool,
-        color: Rgb,
-    ) {
+    /// Draws `text` with its anchor at `at` in `style`.
+    pub fn text(&mut self, text: &str, at: (f64, f64), style: TextStyle) {
+        let TextStyle { size, h, v, rotated, color } = style;
         let (w, hgt) = self.text_size(text, size);
         let ascent = self.font.as_scaled(PxScale::from(size as f32)).ascent() as f64;
         let shift = |a: Align, extent: f64| match a {
@@ -442,7 +446,11 @@ mod tests {
     #[test]
     fn text_is_drawn_in_its_colour() {
         let mut c = Canvas::new(200, 60);
-        c.text("Aκτ_{ff}", (10.0, 30.0), 30.0, Align::Start, Align::Center, false, Rgb::BLACK);
+        c.text(
+            "Aκτ_{ff}",
+            (10.0, 30.0),
+            TextStyle { size: 30.0, h: Align::Start, v: Align::Center, rotated: false, color: Rgb::BLACK },
+        );
         let dark = c.rgb.chunks(3).filter(|p| p[0] < 60).count();
         assert!(dark > 100, "{dark} dark pixels");
         let (w, h) = c.text_size("Aκτ_{ff}", 30.0);

@@ -189,7 +189,7 @@ pub fn flange_path(model: &RobotModel, path: &JointPath) -> Result<Vec<[f64; 3]>
             detail: format!("{} joints per row, the model '{}' has {}", path.dof, model.name(), model.dof()),
         });
     }
-    if path.q.len() % path.dof != 0 {
+    if !path.q.len().is_multiple_of(path.dof) {
         return Err(FigureError::Dof {
             what,
             detail: format!("{} values are not whole rows of {} joints", path.q.len(), path.dof),
@@ -270,6 +270,7 @@ fn tracking_panels(
                 width: 2.2,
                 dash: Dash::Solid,
                 markers: vec![],
+                marker_size: 0.0,
             });
         }
         let x_label = match time_axis {
@@ -284,6 +285,7 @@ fn tracking_panels(
             equal_aspect: false,
             oblique: None,
             legend_markers: vec![],
+            legend_inside: true,
         });
     }
     Ok(panels)
@@ -308,6 +310,7 @@ pub fn render_controller_comparison(tasks: &[TaskRuns]) -> Result<Vec<u8>, Figur
         title: Some("Fig. 3 — tracking error e(t) (eq. 20) of demonstrated movements".into()),
         cols: 1,
         panels,
+        legend_below: false,
     })
 }
 
@@ -326,6 +329,7 @@ pub fn render_synthesized_tracking(tasks: &[TaskRuns], time_axis: TimeAxis) -> R
         title: Some("Fig. 6 — tracking error e(t) of the synthesized movements, C_{low} + τ_{ff}".into()),
         cols: 1,
         panels,
+        legend_below: false,
     })
 }
 
@@ -373,6 +377,9 @@ impl TaskSpaceView {
     }
 }
 
+/// How much lighter than its path a shadow is.
+const SHADOW: f64 = 0.78;
+
 fn lighten(c: Rgb, f: f64) -> Rgb {
     let l = |v: u8| (v as f64 + (255.0 - v as f64) * f).round() as u8;
     Rgb(l(c.0), l(c.1), l(c.2))
@@ -396,9 +403,17 @@ fn path_styles(paths: &[JointPath]) -> Vec<(Rgb, Dash, f64)> {
         .collect()
 }
 
-fn path_line(label: &str, pts: Vec<(f64, f64)>, (color, dash, width): (Rgb, Dash, f64)) -> Line {
+/// A flange path with its start ● and end ■; a demonstration's markers are larger, so that those of a
+/// synthesized path starting or ending at the same point leave a rim of them visible.
+fn path_line(
+    label: &str,
+    kind: PathKind,
+    pts: Vec<(f64, f64)>,
+    (color, dash, width): (Rgb, Dash, f64),
+) -> Line {
     let markers = vec![(pts[0], Marker::Circle), (pts[pts.len() - 1], Marker::Square)];
-    Line { label: Some(label.to_string()), points: pts, color, width, dash, markers }
+    let marker_size = if kind == PathKind::Demonstrated { 19.0 } else { 11.0 };
+    Line { label: Some(label.to_string()), points: pts, color, width, dash, markers, marker_size }
 }
 
 /// Figs. 4-5 as PNG bytes: the flange paths of `paths` (forward kinematics of `model`), start ● and end ■.
@@ -428,7 +443,7 @@ pub fn render_task_space(
                         .zip(&flange)
                         .zip(&styles)
                         .map(|((p, f), st)| {
-                            path_line(&p.label, f.iter().map(|v| (v[a], v[b])).collect(), *st)
+                            path_line(&p.label, p.kind, f.iter().map(|v| (v[a], v[b])).collect(), *st)
                         })
                         .collect();
                     Panel {
@@ -439,15 +454,17 @@ pub fn render_task_space(
                         equal_aspect: true,
                         oblique: None,
                         legend_markers: legend_markers.clone(),
+                        legend_inside: false,
                     }
                 })
                 .collect::<Vec<_>>();
             Layout {
                 width: 620 * panels.len(),
-                height: 680,
+                height: 740,
                 title: Some("Fig. 5 — flange paths projected on the base frame's planes".into()),
                 cols: panels.len(),
                 panels,
+                legend_below: true,
             }
         }
         &TaskSpaceView::Oblique { azimuth_deg, elevation_deg } => {
@@ -470,10 +487,11 @@ pub fn render_task_space(
                 .map(|(f, (c, _, _))| Line {
                     label: None,
                     points: f.iter().map(|v| project(&[v[0], v[1], floor])).collect(),
-                    color: lighten(*c, 0.72),
-                    width: 2.0,
+                    color: lighten(*c, SHADOW),
+                    width: 1.6,
                     dash: Dash::Solid,
                     markers: vec![],
+                    marker_size: 0.0,
                 })
                 .collect();
             lines.extend(
@@ -481,7 +499,7 @@ pub fn render_task_space(
                     .iter()
                     .zip(&flange)
                     .zip(&styles)
-                    .map(|((p, f), st)| path_line(&p.label, f.iter().map(project).collect(), *st)),
+                    .map(|((p, f), st)| path_line(&p.label, p.kind, f.iter().map(project).collect(), *st)),
             );
             let extent = flange
                 .iter()
@@ -504,13 +522,15 @@ pub fn render_task_space(
                 project(&e)
             });
             let panel = Panel {
-                title: format!("oblique view (azimuth {azimuth_deg}°, elevation {elevation_deg}°), shadows on z = {floor:.2} m"),
+                title: format!("oblique view (azimuth {azimuth_deg}°, elevation {elevation_deg}°), shadows on z = {floor:.2} m")
+                    .replace('-', "−"),
                 x: Axis { label: String::new(), scale: Scale::Linear, tight: false },
                 y: Axis { label: String::new(), scale: Scale::Linear, tight: false },
                 lines,
                 equal_aspect: true,
                 oblique: Some(Oblique { triad, scale_bar: (bar, bar_label) }),
                 legend_markers,
+                legend_inside: true,
             };
             Layout {
                 width: 1100,
@@ -518,6 +538,7 @@ pub fn render_task_space(
                 title: Some("Fig. 4 — demonstrated and synthesized flange paths in task space".into()),
                 cols: 1,
                 panels: vec![panel],
+                legend_below: false,
             }
         }
     };

@@ -2,7 +2,7 @@
 //! grid lines, a legend in the emptiest corner, optional equal aspect (task-space projections) and, for an
 //! oblique 3D view, an axis triad and a scale bar instead of ticks.
 
-use super::canvas::{Align, Canvas, Clip, Dash, Marker, Rgb};
+use super::canvas::{Align, Canvas, Clip, Dash, Marker, Rgb, TextStyle};
 
 /// Font sizes and strokes, in pixels.
 const FONT: f64 = 20.0;
@@ -22,6 +22,8 @@ pub struct Line {
     pub dash: Dash,
     /// Markers drawn over the curve, not in the legend.
     pub markers: Vec<((f64, f64), Marker)>,
+    /// Their size [px].
+    pub marker_size: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,6 +54,8 @@ pub struct Panel {
     pub oblique: Option<Oblique>,
     /// Extra legend-only entries (a marker and its meaning: "start", "end").
     pub legend_markers: Vec<(Marker, String)>,
+    /// Draw the legend inside the plot (else the layout may draw it below the panels).
+    pub legend_inside: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -68,6 +72,8 @@ pub struct Layout {
     pub title: Option<String>,
     pub cols: usize,
     pub panels: Vec<Panel>,
+    /// The first panel's legend entries in one row under all panels.
+    pub legend_below: bool,
 }
 
 /// Data range → pixels on one axis.
@@ -93,14 +99,18 @@ impl Map {
     }
 }
 
+/// Unrotated text in the text colour.
+fn style(size: f64, h: Align, v: Align) -> TextStyle {
+    TextStyle { size, h, v, rotated: false, color: TEXT }
+}
+
 /// A tick: value, label (markup), major.
 type Tick = (f64, String, bool);
 
 fn minus(s: String) -> String {
-    if s.starts_with('-') {
-        format!("−{}", &s[1..])
-    } else {
-        s
+    match s.strip_prefix('-') {
+        Some(rest) => format!("−{rest}"),
+        None => s,
     }
 }
 
@@ -130,7 +140,8 @@ fn log_ticks(lo: f64, hi: f64) -> Vec<Tick> {
     let mut ticks = Vec::new();
     for d in d0..=d1 {
         let v = 10f64.powi(d);
-        let label = if (d - d0) % every == 0 { minus(format!("10^{{{d}}}")) } else { String::new() };
+        let label =
+            if (d - d0) % every == 0 { format!("10^{{{}}}", minus(d.to_string())) } else { String::new() };
         ticks.push((v, label, true));
         if d1 - d0 <= 6 && d < d1 {
             ticks.extend((2..10).map(|m| (m as f64 * v, String::new(), false)));
@@ -204,11 +215,7 @@ pub fn render(layout: &Layout) -> Canvas {
             c.text(
                 t,
                 (layout.width as f64 / 2.0, 12.0),
-                TITLE_FONT * 1.1,
-                Align::Center,
-                Align::Start,
-                false,
-                TEXT,
+                style(TITLE_FONT * 1.1, Align::Center, Align::Start),
             );
             TITLE_FONT * 1.1 * 1.6 + 12.0
         }
@@ -216,8 +223,15 @@ pub fn render(layout: &Layout) -> Canvas {
     };
     let cols = layout.cols.max(1);
     let rows = layout.panels.len().div_ceil(cols).max(1);
+    let below = if layout.legend_below && !layout.panels.is_empty() {
+        let row = c.text_size("Hg", FONT).1 * 1.3 + 12.0;
+        legend_row(&mut c, &layout.panels[0], layout.height as f64 - row - 10.0, row);
+        row + 14.0
+    } else {
+        0.0
+    };
     let cell_w = layout.width as f64 / cols as f64;
-    let cell_h = (layout.height as f64 - top) / rows as f64;
+    let cell_h = (layout.height as f64 - top - below) / rows as f64;
     for (i, panel) in layout.panels.iter().enumerate() {
         let (r, k) = (i / cols, i % cols);
         let cell = Clip {
@@ -273,11 +287,7 @@ fn draw_panel(c: &mut Canvas, panel: &Panel, cell: Clip) {
         c.text(
             &panel.title,
             ((area.x0 + area.x1) / 2.0, cell.y0 + 6.0),
-            TITLE_FONT,
-            Align::Center,
-            Align::Start,
-            false,
-            TEXT,
+            style(TITLE_FONT, Align::Center, Align::Start),
         );
     }
     let inside = |p: f64, a: f64, b: f64| p >= a.min(b) - 0.5 && p <= a.max(b) + 0.5;
@@ -305,8 +315,9 @@ fn draw_panel(c: &mut Canvas, panel: &Panel, cell: Clip) {
     for line in &panel.lines {
         for (p, m) in &line.markers {
             let at = to_px(p);
-            c.marker(at, 13.0, *m, line.color);
-            pixels.push(at);
+            c.marker(at, line.marker_size, *m, line.color);
+            // A legend must not hide a marker: weigh it as much as a stretch of curve.
+            pixels.extend(std::iter::repeat_n(at, 50));
         }
     }
     c.stroke_rect(area.x0 - 1.0, area.y0 - 1.0, area.x1 + 1.0, area.y1 + 1.0, 1.3, FRAME);
@@ -319,7 +330,7 @@ fn draw_panel(c: &mut Canvas, panel: &Panel, cell: Clip) {
             let len = if *major { TICK_LEN } else { TICK_LEN * 0.55 };
             c.fill_rect(x - 0.6, area.y1, x + 0.6, area.y1 + len, FRAME);
             if !label.is_empty() {
-                c.text(label, (x, area.y1 + TICK_LEN + 4.0), FONT, Align::Center, Align::Start, false, TEXT);
+                c.text(label, (x, area.y1 + TICK_LEN + 4.0), style(FONT, Align::Center, Align::Start));
             }
         }
         for (v, label, major) in &y_ticks {
@@ -330,31 +341,29 @@ fn draw_panel(c: &mut Canvas, panel: &Panel, cell: Clip) {
             let len = if *major { TICK_LEN } else { TICK_LEN * 0.55 };
             c.fill_rect(area.x0 - len, y - 0.6, area.x0, y + 0.6, FRAME);
             if !label.is_empty() {
-                c.text(label, (area.x0 - TICK_LEN - 5.0, y), FONT, Align::End, Align::Center, false, TEXT);
+                c.text(label, (area.x0 - TICK_LEN - 5.0, y), style(FONT, Align::End, Align::Center));
             }
         }
     }
     if !panel.x.label.is_empty() {
         let y = area.y1 + xtick_h + 6.0;
-        c.text(
-            &panel.x.label,
-            ((area.x0 + area.x1) / 2.0, y),
-            FONT,
-            Align::Center,
-            Align::Start,
-            false,
-            TEXT,
-        );
+        c.text(&panel.x.label, ((area.x0 + area.x1) / 2.0, y), style(FONT, Align::Center, Align::Start));
     }
     if !panel.y.label.is_empty() {
         let x = cell.x0 + 10.0;
-        c.text(&panel.y.label, (x, (area.y0 + area.y1) / 2.0), FONT, Align::Center, Align::Start, true, TEXT);
+        c.text(
+            &panel.y.label,
+            (x, (area.y0 + area.y1) / 2.0),
+            TextStyle { size: FONT, h: Align::Center, v: Align::Start, rotated: true, color: TEXT },
+        );
     }
     if let Some(o) = &panel.oblique {
         draw_triad(c, o, area);
         draw_scale_bar(c, o, area, (mx.p1 - mx.p0) / (mx.hi - mx.lo));
     }
-    draw_legend(c, panel, area, &pixels);
+    if panel.legend_inside {
+        draw_legend(c, panel, area, &pixels);
+    }
 }
 
 fn draw_triad(c: &mut Canvas, o: &Oblique, area: Clip) {
@@ -363,7 +372,7 @@ fn draw_triad(c: &mut Canvas, o: &Oblique, area: Clip) {
         let end = (origin.0 + 42.0 * dx, origin.1 - 42.0 * dy);
         c.polyline(&[origin, end], 2.0, Dash::Solid, FRAME, area);
         let label = (origin.0 + 56.0 * dx, origin.1 - 56.0 * dy);
-        c.text(name, label, FONT * 0.9, Align::Center, Align::Center, false, TEXT);
+        c.text(name, label, style(FONT * 0.9, Align::Center, Align::Center));
     }
 }
 
@@ -373,19 +382,59 @@ fn draw_scale_bar(c: &mut Canvas, o: &Oblique, area: Clip, px_per_unit: f64) {
     c.fill_rect(x1 - len, y - 1.5, x1, y + 1.5, FRAME);
     c.fill_rect(x1 - len, y - 7.0, x1 - len + 2.0, y + 7.0, FRAME);
     c.fill_rect(x1 - 2.0, y - 7.0, x1, y + 7.0, FRAME);
-    c.text(&o.scale_bar.1, (x1 - len / 2.0, y - 10.0), FONT * 0.9, Align::Center, Align::End, false, TEXT);
+    c.text(&o.scale_bar.1, (x1 - len / 2.0, y - 10.0), style(FONT * 0.9, Align::Center, Align::End));
+}
+
+/// The legend entries of a panel: its labelled lines, then its legend-only markers.
+fn legend_entries(panel: &Panel) -> Vec<(Option<&Line>, Option<Marker>, &str)> {
+    let mut entries: Vec<(Option<&Line>, Option<Marker>, &str)> =
+        panel.lines.iter().filter_map(|l| l.label.as_deref().map(|s| (Some(l), None, s))).collect();
+    entries.extend(panel.legend_markers.iter().map(|(m, s)| (None, Some(*m), s.as_str())));
+    entries
+}
+
+const SAMPLE: f64 = 38.0;
+
+fn legend_entry(c: &mut Canvas, entry: &(Option<&Line>, Option<Marker>, &str), x: f64, y: f64) {
+    let (line, marker, label) = entry;
+    let (sx0, sx1) = (x, x + SAMPLE);
+    if let Some(l) = line {
+        let full = c.full();
+        c.polyline(&[(sx0, y), (sx1, y)], l.width.max(2.5), l.dash, l.color, full);
+    }
+    if let Some(m) = marker {
+        c.marker(((sx0 + sx1) / 2.0, y), 12.0, *m, Rgb(90, 90, 90));
+    }
+    c.text(label, (sx1 + 12.0, y), style(FONT, Align::Start, Align::Center));
+}
+
+/// The legend of `panel` as one centred row in a box of height `h` from `y0`.
+fn legend_row(c: &mut Canvas, panel: &Panel, y0: f64, h: f64) {
+    let entries = legend_entries(panel);
+    if entries.is_empty() {
+        return;
+    }
+    let gap = 30.0;
+    let widths: Vec<f64> = entries.iter().map(|e| SAMPLE + 12.0 + c.text_size(e.2, FONT).0).collect();
+    let total = widths.iter().sum::<f64>() + gap * (widths.len() - 1) as f64 + 2.0 * 14.0;
+    let x0 = (c.width() as f64 - total) / 2.0;
+    c.fill_rect(x0, y0, x0 + total, y0 + h, Rgb::WHITE);
+    c.stroke_rect(x0, y0, x0 + total, y0 + h, 1.0, Rgb(170, 170, 170));
+    let mut x = x0 + 14.0;
+    for (e, w) in entries.iter().zip(widths) {
+        legend_entry(c, e, x, y0 + h / 2.0);
+        x += w + gap;
+    }
 }
 
 /// The legend in whichever corner of the plot covers the fewest curve points.
 fn draw_legend(c: &mut Canvas, panel: &Panel, area: Clip, pixels: &[(f64, f64)]) {
-    let mut entries: Vec<(Option<&Line>, Option<Marker>, &str)> =
-        panel.lines.iter().filter_map(|l| l.label.as_deref().map(|s| (Some(l), None, s))).collect();
-    entries.extend(panel.legend_markers.iter().map(|(m, s)| (None, Some(*m), s.as_str())));
+    let entries = legend_entries(panel);
     if entries.is_empty() {
         return;
     }
     let row = c.text_size("Hg", FONT).1 * 1.3;
-    let sample = 38.0;
+    let sample = SAMPLE;
     let text_w = entries.iter().map(|e| c.text_size(e.2, FONT).0).fold(0.0, f64::max);
     let (w, h) = (sample + 24.0 + text_w + 8.0, row * entries.len() as f64 + 12.0);
     let margin = 10.0;
@@ -404,17 +453,8 @@ fn draw_legend(c: &mut Canvas, panel: &Panel, area: Clip, pixels: &[(f64, f64)])
     let (x0, y0) = corners.iter().copied().min_by_key(covered).expect("four corners");
     c.fill_rect(x0, y0, x0 + w, y0 + h, Rgb::WHITE);
     c.stroke_rect(x0, y0, x0 + w, y0 + h, 1.0, Rgb(170, 170, 170));
-    for (i, (line, marker, label)) in entries.iter().enumerate() {
-        let y = y0 + 6.0 + row * (i as f64 + 0.5);
-        let (sx0, sx1) = (x0 + 10.0, x0 + 10.0 + sample);
-        if let Some(l) = line {
-            let full = c.full();
-            c.polyline(&[(sx0, y), (sx1, y)], l.width.max(2.5), l.dash, l.color, full);
-        }
-        if let Some(m) = marker {
-            c.marker(((sx0 + sx1) / 2.0, y), 12.0, *m, Rgb(90, 90, 90));
-        }
-        c.text(label, (sx1 + 12.0, y), FONT, Align::Start, Align::Center, false, TEXT);
+    for (i, e) in entries.iter().enumerate() {
+        legend_entry(c, e, x0 + 10.0, y0 + 6.0 + row * (i as f64 + 0.5));
     }
 }
 
@@ -455,10 +495,12 @@ mod tests {
                 width: 1.0,
                 dash: Dash::Solid,
                 markers: vec![],
+                marker_size: 0.0,
             }],
             equal_aspect: false,
             oblique: None,
             legend_markers: vec![],
+            legend_inside: true,
         };
         assert_eq!(data_range(&panel, |p| p.1, true), (1e-3, 1e-3));
     }

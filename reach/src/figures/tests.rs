@@ -155,14 +155,14 @@ fn forward_kinematics_of_known_configurations() {
     let p = flange_path(&model, &stretched).unwrap();
     assert_eq!(p.len(), 2);
     assert!(p[0][0].abs() < 1e-12 && p[0][1].abs() < 1e-12 && (p[0][2] - 1.1785).abs() < 1e-9, "{:?}", p[0]);
-    // Bending A2 by 90° lays the arm above the shoulder (at 0.31 m) horizontal: 1.1785 − 0.31 m out.
+    // Bending A2 by 90° lays the arm above the shoulder (at 0.3105 m) horizontal: 1.1785 − 0.3105 m out.
     let q = vec![0.3, std::f64::consts::FRAC_PI_2, 0.0, 0.0, 0.0, 0.0, 0.0];
     let bent = JointPath::from_rows("A2 90°", PathKind::Demonstrated, &[q.clone(), q.clone()]).unwrap();
     let p = flange_path(&model, &bent).unwrap()[0];
     let f = flange_position(&model, &q);
     assert_eq!(p, [f.x, f.y, f.z]);
     assert!(
-        ((p[0] * p[0] + p[1] * p[1]).sqrt() - 0.8685).abs() < 1e-9 && (p[2] - 0.31).abs() < 1e-9,
+        ((p[0] * p[0] + p[1] * p[1]).sqrt() - 0.868).abs() < 1e-9 && (p[2] - 0.3105).abs() < 1e-9,
         "{p:?}"
     );
 }
@@ -202,14 +202,14 @@ fn figs4_and_5_draw_every_path_in_its_colour_with_start_and_end_markers() {
     let oblique = decode(&render_task_space(&model, &paths, &TaskSpaceView::oblique()).unwrap());
     assert_eq!((oblique.width, oblique.height), (1100, 900));
     let planes = decode(&render_task_space(&model, &paths, &TaskSpaceView::planes()).unwrap());
-    assert_eq!((planes.width, planes.height), (3 * 620, 680));
+    assert_eq!((planes.width, planes.height), (3 * 620, 740));
     for img in [&oblique, &planes] {
         for c in [DEMONSTRATED[0], DEMONSTRATED[1], SYNTHESIZED[0]] {
             assert!(img.count(c) > CURVE_PIXELS, "{c:?}: {} pixels", img.count(c));
         }
     }
     // The shadows on the floor of the oblique view.
-    assert!(oblique.count(lighten(DEMONSTRATED[0], 0.72)) > CURVE_PIXELS);
+    assert!(oblique.count(lighten(DEMONSTRATED[0], SHADOW)) > CURVE_PIXELS);
 }
 
 #[test]
@@ -217,7 +217,7 @@ fn a_path_that_does_not_move_still_renders() {
     let model = RobotModel::lwr4plus();
     let still = JointPath::from_flat("still", PathKind::Demonstrated, 7, vec![0.1; 14]);
     for view in [TaskSpaceView::oblique(), TaskSpaceView::planes()] {
-        let img = decode(&render_task_space(&model, &[still.clone()], &view).unwrap());
+        let img = decode(&render_task_space(&model, std::slice::from_ref(&still), &view).unwrap());
         assert!(img.count(DEMONSTRATED[0]) > 50, "the markers");
     }
     let flat = Series::new("flat", vec![0.0, 1.0], vec![0.0, 0.0]);
