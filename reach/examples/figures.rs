@@ -35,14 +35,16 @@ impl Noise {
 /// e(t) of a run of `duration` s: `level` × (speed profile² + a floor) with noise [rad²].
 fn tracking(label: &str, duration: f64, level: f64, seed: u64) -> Series {
     let mut noise = Noise(seed);
-    let n = (duration * 200.0) as usize;
-    let time: Vec<f64> = (0..=n).map(|k| k as f64 / 200.0).collect();
+    let n = (duration * 1000.0) as usize; // 1 kHz, as a run records
+    let time: Vec<f64> = (0..=n).map(|k| k as f64 / 1000.0).collect();
+    // Low-pass filtered noise (a time constant of 20 ms): the plant's dynamics smooth a run's e(t).
+    let mut wobble = 0.0;
     let values = time
         .iter()
         .map(|t| {
             let (_, v) = min_jerk(t / duration);
-            level * (v * v / 3.5 + 0.04) * (1.0 + 0.35 * noise.next())
-                + if *t == 0.0 { -level * 0.04 } else { 0.0 }
+            wobble += 0.05 * (noise.next() * 1.2 - wobble);
+            level * (v * v / 3.5 + 0.04) * (1.0 + wobble) + if *t == 0.0 { -level * 0.04 } else { 0.0 }
         })
         .map(|v: f64| v.max(0.0))
         .collect();
