@@ -8,6 +8,7 @@
 //! - [`router`]: a zenoh router for stages on several machines.
 
 pub mod experiment;
+pub mod figures;
 pub mod paper;
 pub mod record;
 pub mod report;
