@@ -15,10 +15,12 @@ use executor::run::{RunOptions, RunSamples};
 use executor::ExecutorClient;
 use planner::node::PlanReply;
 use planner::{Endpoint, LevelChoice, PlanRequest};
+use protocol::msg::robot::RobotInfo;
 use protocol::query::get_json;
 use serde::Serialize;
 
 use crate::experiment::{learn, run, teach};
+use crate::figures::{self, JointPath, PaperFigures, PathKind, Series, TaskRuns, TimeAxis};
 use crate::record::{record, RecordReport};
 use crate::report::Row;
 use crate::world::World;
@@ -217,7 +219,7 @@ pub struct ReportFiles {
 }
 
 /// `reach paper`: the experiment with every `reach/**` publication recorded to `<out>/traffic.mcap`,
-/// then the report in `out` (Table I as CSV and markdown beside the paper's values).
+/// then the report in `out`: Table I as CSV and markdown beside the paper's values, Figs. 3-6 as PNG.
 pub async fn run_and_report(
     world: &World,
     o: &PaperOptions,
@@ -241,8 +243,58 @@ pub async fn run_and_report(
     let traffic = recorded.map_err(|e| format!("recording the traffic to {}: {e}", traffic.display()))?;
     let mut files = crate::report::write(&o.out, &result.rows, &summary(&result))
         .map_err(|e| format!("writing the report to {}: {e}", o.out.display()))?;
+    // The figures draw the robot the experiment ran on: the URDF its info serves.
+    let info: RobotInfo =
+        get_json::<(), _>(&world.session, &world.keys.info(), None, Duration::from_secs(10))
+            .await
+            .map_err(|e| format!("the robot's info (for the figures' kinematics): {e}"))?;
+    let model = plant_sim::model::RobotModel::from_urdf_str(&info.urdf)
+        .map_err(|e| format!("the robot's URDF (for the figures' kinematics): {e}"))?;
+    files.extend(
+        figures::write_paper_figures(&o.out, &model, &paper_figures(&result.traces))
+            .map_err(|e| format!("drawing the figures: {e}"))?,
+    );
     files.push(traffic.path.clone());
     Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
+}
+
+/// Figs. 3-6 from the experiment's runs: e(t) of Task1 and Task2 with each controller at κ = 1 (Fig. 3),
+/// of Task12 and Task21 at every κ (Fig. 6), and the paths in task space (Figs. 4-5): the demonstrated
+/// movements as the executor ran them (their DMPs' desired q, C_high at κ = 1) and the synthesized ones
+/// (κ = 1).
+pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
+    let mut demonstrated: Vec<TaskRuns> = Vec::new();
+    let mut synthesized: Vec<TaskRuns> = Vec::new();
+    let mut paths = Vec::new();
+    for t in traces {
+        let synthesized_task = t.task.starts_with("Task12") || t.task.starts_with("Task21");
+        let (panels, label) = if synthesized_task {
+            (&mut synthesized, format!("κ = {}", t.kappa))
+        } else if t.kappa == 1.0 {
+            (&mut demonstrated, figures::controller_label(t.controller).to_string())
+        } else {
+            continue;
+        };
+        let series = Series::tracking_error(label, &t.samples);
+        match panels.iter_mut().find(|p| p.task == t.task) {
+            Some(p) => p.runs.push(series),
+            None => panels.push(TaskRuns::new(t.task.clone(), vec![series])),
+        }
+        if t.kappa == 1.0 && (synthesized_task || t.controller == Controller::High) {
+            let (kind, what) = if synthesized_task {
+                (PathKind::Synthesized, "synthesized")
+            } else {
+                (PathKind::Demonstrated, "demonstrated")
+            };
+            paths.push(JointPath::desired(format!("{} ({what})", t.task), kind, &t.samples));
+        }
+    }
+    PaperFigures {
+        demonstrated_runs: demonstrated,
+        synthesized_runs: synthesized,
+        paths,
+        time_axis: TimeAxis::Seconds,
+    }
 }
 
 /// The summary above Table I in the report (and on the terminal).

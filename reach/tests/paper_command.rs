@@ -46,6 +46,16 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     }
     assert!(std::fs::read_to_string(out.join("table1.md")).unwrap().contains("(0.306)"));
 
+    // Figs. 3-6 as PNG files that decode (their content is tested in reach::figures).
+    for fig in
+        ["fig3_controllers.png", "fig4_task_space.png", "fig5_task_space_planes.png", "fig6_synthesized.png"]
+    {
+        let file = std::fs::File::open(out.join(fig)).unwrap_or_else(|e| panic!("{fig}: {e}"));
+        let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
+        assert!(info.info().width >= 800 && info.info().height >= 500, "{fig}");
+        assert!(stdout.contains(fig), "{fig} not listed: {stdout}");
+    }
+
     // The MCAP of all the experiment's traffic, read by the independent Python readers: every channel has
     // a schema and every message decodes; the robot's streams, the executor's tracking and the stages'
     // JSON publications are there.
