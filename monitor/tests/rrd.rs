@@ -1,0 +1,138 @@
+//! The monitor as a process next to every stage (real zenoh sessions on loopback): it saves an executor
+//! run into an `.rrd` file, stops on Ctrl-C (SIGINT), and the file is read back by the Rerun SDK of the
+//! same version (Python `rerun-sdk`, `tests/python/check_rrd.py`): one recording with a footer, every
+//! expected entity, rows in proportion to what the monitor says it logged, values that make sense.
+
+// The world setup and the synthetic minimum-jerk CMP are reach's system-test support, used as is.
+#[path = "../../reach/tests/support/mod.rs"]
+mod support;
+
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use executor::controller::Controller;
+use executor::run::RunOptions;
+use executor::ExecutorClient;
+use protocol::cli::CommonArgs;
+use protocol::session::{free_loopback_endpoint, wait_alive};
+use reach::experiment::run;
+use serde_json::Value;
+
+fn sigint(pid: u32) {
+    let ok = Command::new("kill").args(["-INT", &pid.to_string()]).status().map(|s| s.success());
+    assert!(matches!(ok, Ok(true)), "kill -INT {pid}: {ok:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
+    let (world, data) = support::world(&[]).await;
+    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
+    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
+
+    let rrd = data.path().join("run.rrd");
+    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
+        .arg("--save")
+        .arg(&rrd)
+        .args(&flags)
+        .env("RUST_LOG", "info,zenoh=warn")
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start the monitor");
+    // The monitor declares its liveliness token once subscribed: from then on it sees every state.
+    wait_alive(&world.session, &world.keys.alive("monitor", "lwr"), Duration::from_secs(30))
+        .await
+        .expect("the monitor came up");
+
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    let job = run(&exec, "short", 1.0, Controller::High, &RunOptions::default(), false).await.unwrap();
+    let tracking = job.tracking.expect("a completed run has Table I statistics");
+    tokio::time::sleep(Duration::from_millis(300)).await;
+
+    sigint(child.id());
+    let deadline = Instant::now() + Duration::from_secs(30);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(Instant::now() < deadline, "the monitor did not stop within 30 s of Ctrl-C");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    let out = child.wait_with_output().unwrap();
+    assert!(status.success(), "monitor exited with {status}");
+    let report: Value = serde_json::from_slice(&out.stdout).expect("the monitor prints its report as JSON");
+    eprintln!("monitor report: {report}");
+    let n = |k: &str| report[k].as_u64().unwrap_or_else(|| panic!("{k} in {report}"));
+    // A 2 s movement at 1 kHz, after the approach and the settling: well over 2000 states (each seq is
+    // a row once; the lockstep robot's 20 Hz republishing of an unanswered state is not).
+    assert!(n("state_rows") >= 2000 && n("state_rows") <= n("states"), "{report}");
+    assert!(n("command_rows") >= 2000, "{report}");
+    // ≤ 100 Hz of wall clock while the run moves; the lockstep run may take less than its 2 s.
+    assert!(n("tracking_rows") >= 20 && n("tracking_rows") == n("tracking_samples"), "{report}");
+    assert_eq!((n("skipped"), n("rerun_errors")), (0, 0), "{report}");
+
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_rrd.py");
+    let out = Command::new("python3").arg(script).arg(&rrd).output().expect(
+        "python3 with rerun-sdk of the monitor's rerun version is required: pip install -r .ci/requirements.txt",
+    );
+    assert!(out.status.success(), "check_rrd.py: {}", String::from_utf8_lossy(&out.stderr));
+    let seen: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(seen["rerun_sdk"], "0.36.3", "the reader must be the writer's version");
+    let entities = seen["entities"].as_object().unwrap();
+    let entity = |path: &str| {
+        entities.get(path).unwrap_or_else(|| {
+            panic!("no entity {path} in the .rrd; it has {:?}", entities.keys().collect::<Vec<_>>())
+        })
+    };
+    let rows = |path: &str| entity(path)["rows"].as_u64().unwrap();
+    let range = |path: &str, component: &str| {
+        let r = entity(path)["ranges"]
+            .as_object()
+            .unwrap()
+            .iter()
+            .find(|(k, _)| k.ends_with(component))
+            .unwrap_or_else(|| panic!("{path} has no {component} values: {}", entity(path)))
+            .1
+            .clone();
+        assert_eq!(r["finite"], true, "{path}: {r}");
+        (r["min"].as_f64().unwrap(), r["max"].as_f64().unwrap())
+    };
+
+    for j in 0..7 {
+        let joint = format!("joint_{j}");
+        for which in ["position/actual", "position/desired", "torque/commanded", "torque/external"] {
+            let path = format!("/robot/joints/{joint}/{which}");
+            assert_eq!(rows(&path), n("state_rows"), "{path}: every logged state is a row");
+            let timelines = &entity(&path)["timelines"];
+            for t in ["seq", "robot_time"] {
+                assert!(timelines.as_array().unwrap().iter().any(|x| x == t), "{path}: {timelines}");
+            }
+        }
+        assert_eq!(rows(&format!("/robot/joints/{joint}/torque/feedforward")), n("command_rows"));
+        // The movement goes from a to b: the actual position covers (most of) that span.
+        let (lo, hi) = range(&format!("/robot/joints/{joint}/position/actual"), "scalars");
+        let (from, to) = (a[j].min(b[j]), a[j].max(b[j]));
+        assert!(
+            lo <= from + 0.02 && hi >= to - 0.02,
+            "{joint}: q in [{lo}, {hi}], the run spans [{from}, {to}]"
+        );
+    }
+    assert_eq!(rows("/tracking/setpoint"), n("state_rows"));
+    assert_eq!(rows("/tracking/executor"), n("tracking_rows"));
+    // e(t) ≥ 0, and the largest live sample cannot exceed the run's maximum over every period.
+    let (e_lo, e_hi) = range("/tracking/executor", "scalars");
+    assert!(e_lo >= 0.0 && e_hi > 0.0, "e(t) in [{e_lo}, {e_hi}]");
+    assert!(e_hi <= tracking.max_tracking_error * (1.0 + 1e-9), "{e_hi} > {}", tracking.max_tracking_error);
+
+    // The 3D arm: a transform per link at ≤ 50 Hz of robot time, and the flange moves.
+    let arm_frames = n("arm_frames");
+    assert!(arm_frames >= 100, "2 s of movement at 50 Hz: {report}");
+    for link in ["world", "link_0", "link_1", "link_4", "link_7"] {
+        let path = format!("/world/robot/{link}");
+        assert_eq!(rows(&path), arm_frames, "{path}");
+        assert!(entity(&path)["components"].to_string().contains("translation"), "{}", entity(&path));
+    }
+    let (z_lo, z_hi) = range("/world/robot/link_7", "translation");
+    assert!(z_hi - z_lo > 0.02 && z_hi < 1.1785 + 1e-9, "flange height in [{z_lo}, {z_hi}] m");
+    assert!(entity("/world/robot/link_3/body")["static_rows"].as_u64().unwrap() >= 1);
+}
