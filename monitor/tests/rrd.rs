@@ -30,6 +30,7 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
 
     let rrd = data.path().join("run.rrd");
+    let rrd = std::path::PathBuf::from("/tmp/monitor-debug.rrd");
     let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
     let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
         .arg("--save")
@@ -77,8 +78,11 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     );
     assert!(out.status.success(), "check_rrd.py: {}", String::from_utf8_lossy(&out.stderr));
     let seen: Value = serde_json::from_slice(&out.stdout).unwrap();
-    assert_eq!(seen["rerun_sdk"], "0.36.3", "the reader must be the writer's version");
     let entities = seen["entities"].as_object().unwrap();
+    let summary: Vec<String> =
+        entities.iter().map(|(k, v)| format!("{k} {}+{}", v["rows"], v["static_rows"])).collect();
+    eprintln!("{} (rows+static rows): {}", rrd.display(), summary.join(", "));
+    assert_eq!(seen["rerun_sdk"], "0.36.3", "the reader must be the writer's version");
     let entity = |path: &str| {
         entities.get(path).unwrap_or_else(|| {
             panic!("no entity {path} in the .rrd; it has {:?}", entities.keys().collect::<Vec<_>>())
@@ -132,7 +136,15 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
         assert_eq!(rows(&path), arm_frames, "{path}");
         assert!(entity(&path)["components"].to_string().contains("translation"), "{}", entity(&path));
     }
+    // The flange height (check_rrd.py reports z) passes through its heights at a and b, by the plant's
+    // own kinematics, and never exceeds the arm's length (1.1785 m, upright; f32 in the file).
+    let model = plant_sim::RobotModel::lwr4plus();
+    let z = |q: &[f64]| plant_sim::dynamics::flange_position(&model, q).z;
+    let (za, zb) = (z(&a), z(&b));
     let (z_lo, z_hi) = range("/world/robot/link_7", "translation");
-    assert!(z_hi - z_lo > 0.02 && z_hi < 1.1785 + 1e-9, "flange height in [{z_lo}, {z_hi}] m");
+    assert!(
+        z_lo <= za.min(zb) + 0.01 && z_hi >= za.max(zb) - 0.01 && z_hi <= 1.1785 + 1e-6,
+        "flange height in [{z_lo}, {z_hi}] m; at a {za} m, at b {zb} m"
+    );
     assert!(entity("/world/robot/link_3/body")["static_rows"].as_u64().unwrap() >= 1);
 }

@@ -15,17 +15,17 @@ from rerun.experimental import RrdReader
 
 
 def flat_floats(column):
-    """Every float in a (possibly nested list/fixed-size-list) arrow column."""
+    """Every float of an arrow column of (nested lists or fixed-size lists of) numbers, in order."""
     out = []
-    for chunk in column.chunks if hasattr(column, "chunks") else [column]:
-        for v in chunk.to_pylist():
-            stack = [v]
-            while stack:
-                x = stack.pop()
-                if isinstance(x, list):
-                    stack.extend(x)
-                elif isinstance(x, (int, float)) and not isinstance(x, bool):
-                    out.append(float(x))
+
+    def walk(x):
+        if isinstance(x, list):
+            for y in x:
+                walk(y)
+        elif isinstance(x, (int, float)) and not isinstance(x, bool):
+            out.append(float(x))
+
+    walk(column.to_pylist())
     return out
 
 
