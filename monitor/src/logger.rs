@@ -352,7 +352,7 @@ impl Monitor {
         self.report.skipped += 1;
         let n = self.report.skipped;
         // The first ten, then every thousandth: a stream of garbage at 1 kHz must not flood the log.
-        if n <= 10 || n % 1000 == 0 {
+        if n <= 10 || n.is_multiple_of(1000) {
             tracing::warn!("skipped {stream:?} sample ({n} so far): {reason}");
         }
         if self.report.skipped_reasons.len() < MAX_REASONS {

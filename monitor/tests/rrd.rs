@@ -30,7 +30,6 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
 
     let rrd = data.path().join("run.rrd");
-    let rrd = std::path::PathBuf::from("/tmp/monitor-debug.rrd");
     let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
     let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
         .arg("--save")
