@@ -37,6 +37,11 @@ struct WorldArgs {
     /// Run the robot on the wall clock at 1 kHz instead of lockstep.
     #[arg(long)]
     realtime: bool,
+    /// Also start the Rerun monitor: `spawn` (a viewer, the `rerun` binary of `pip install
+    /// rerun-sdk==0.36.3`), `connect` (a running viewer on this machine) or FILE.rrd. Build it first:
+    /// `cargo build --release -p monitor`.
+    #[arg(long, value_name = "spawn|connect|FILE.rrd")]
+    rerun: Option<String>,
     /// Where each stage's log goes (`<DIR>/<stage>.log`); default: this terminal.
     #[arg(long, value_name = "DIR")]
     log_dir: Option<PathBuf>,
@@ -131,10 +136,16 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
         std::fs::create_dir_all(d)?;
     }
     let network = args.router.clone().map(Network::Router).unwrap_or_default();
+    let monitor = args.rerun.as_deref().map(|r| match r {
+        "spawn" => vec!["--spawn".to_string()],
+        "connect" => vec!["--connect-viewer".to_string()],
+        file => vec!["--save".to_string(), file.to_string()],
+    });
     let options = WorldOptions {
         data_dir: args.data_dir.clone(),
         plant_args,
         listen: args.router.is_none().then(|| args.listen.clone()),
+        monitor,
         launch: Launch { log_dir: args.log_dir.clone(), network, ..Launch::default() },
         ..WorldOptions::default()
     };
@@ -160,7 +171,7 @@ async fn main() -> anyhow::Result<()> {
                 eprintln!("  {:<15} {}", s.name, s.endpoint);
             }
             protocol::cli::ctrl_c().await;
-            drop(world);
+            world.shutdown();
             Ok(())
         }
         Command::Record { mut zenoh, out, duration } => {
@@ -235,6 +246,7 @@ async fn main() -> anyhow::Result<()> {
                 "  (traffic.mcap: {} messages on {} channels; open it in Foxglove)",
                 files.traffic.messages, files.traffic.channels
             );
+            world.shutdown();
             Ok(())
         }
     }

@@ -56,6 +56,22 @@ impl Stage {
         let _ = self.child.wait();
     }
 
+    /// Ask the process to stop as Ctrl-C does (SIGINT, through `kill -INT`) and wait up to `timeout` for
+    /// it to finish its work (the monitor closes its .rrd file); killed if it does not.
+    pub fn interrupt(&mut self, timeout: Duration) {
+        let asked = Command::new("kill").args(["-INT", &self.child.id().to_string()]).status();
+        if matches!(asked, Ok(s) if s.success()) {
+            let deadline = std::time::Instant::now() + timeout;
+            while std::time::Instant::now() < deadline {
+                if self.exited().is_some() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+            }
+        }
+        self.stop();
+    }
+
     /// Whether the process has exited (and how).
     pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
         self.child.try_wait().ok().flatten()

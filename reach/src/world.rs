@@ -19,6 +19,8 @@ pub struct World {
     pub recorder: Stage,
     pub executor: Stage,
     pub planner: Stage,
+    /// The Rerun monitor, when asked for ([`WorldOptions::monitor`]).
+    pub monitor: Option<Stage>,
     pub session: Session,
     pub keys: Keys,
     pub data_dir: PathBuf,
@@ -36,6 +38,9 @@ pub struct WorldOptions {
     /// Also listen on this endpoint in this process (so that clients can attach), e.g. tcp/127.0.0.1:7447.
     /// Mesh only: behind a router, clients attach to the router.
     pub listen: Option<String>,
+    /// Start the monitor (zenoh → Rerun) with these sink flags, e.g. `["--spawn"]` or
+    /// `["--save", "run.rrd"]` (docs/monitor.md).
+    pub monitor: Option<Vec<String>>,
     pub launch: Launch,
 }
 
@@ -46,6 +51,7 @@ impl Default for WorldOptions {
             plant_args: vec![],
             human_seed: 7,
             listen: None,
+            monitor: None,
             launch: Launch::default(),
         }
     }
@@ -122,6 +128,15 @@ impl World {
         .map(|(c, i)| keys.alive(c, i))
         .collect();
         wait_all_alive(&session, &alive, Duration::from_secs(60)).await?;
+        let monitor = match &o.monitor {
+            Some(sink) => {
+                let sink: Vec<&str> = sink.iter().map(String::as_str).collect();
+                let m = l.start("monitor", "monitor", &sink, &all)?;
+                wait_all_alive(&session, &[keys.alive("monitor", "lwr")], Duration::from_secs(30)).await?;
+                Some(m)
+            }
+            None => None,
+        };
         let db = database::DbClient::new(&session, &keys);
         let deadline = tokio::time::Instant::now() + Duration::from_secs(60);
         while db.demonstrations().await.is_err() {
@@ -137,6 +152,7 @@ impl World {
             recorder,
             executor,
             planner,
+            monitor,
             session,
             keys,
             data_dir: o.data_dir.clone(),
@@ -150,6 +166,13 @@ impl World {
             .iter()
             .map(|s| s.endpoint.clone())
             .collect()
+    }
+
+    /// Stop every stage; the monitor first, as Ctrl-C would (so its .rrd file is complete).
+    pub fn shutdown(mut self) {
+        if let Some(m) = &mut self.monitor {
+            m.interrupt(Duration::from_secs(20));
+        }
     }
 
     /// The zenoh flags of a one-shot process (the torque learner) on this world's network.

@@ -19,6 +19,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
             dir.path().join("data").to_str().unwrap(),
         ])
         .args(["--listen", &free_loopback_endpoint()])
+        .args(["--rerun", dir.path().join("paper.rrd").to_str().unwrap()])
         .current_dir(&root)
         .env("RUST_LOG", "warn")
         .output()
@@ -79,4 +80,31 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     assert!(decoded("reach/robot/lwr/command") > 50_000, "{seen}");
     assert!(decoded("reach/executor/lwr/tracking") > 1_000, "{seen}");
     assert!(stdout.contains("traffic.mcap"), "{stdout}");
+
+    // The live Rerun view, saved: the .rrd file is complete (its footer, written when the monitor is
+    // stopped as by Ctrl-C) and opens with rerun-sdk of the monitor's version, with the executor's e(t)
+    // and the arm's links (monitor/tests covers the content).
+    let rrd = dir.path().join("paper.rrd");
+    let script = "import sys, json\nfrom rerun.experimental import RrdReader\nr = RrdReader(sys.argv[1])\nr.store()\n\
+                  rows = {}\nfor c in r.stream().to_chunks():\n    rows[str(c.entity_path)] = rows.get(str(c.entity_path), 0) + c.num_rows\n\
+                  print(json.dumps({'recordings': len(r.recordings()), 'rows': rows}))\n";
+    let read = Command::new("python3")
+        .args(["-c", script])
+        .arg(&rrd)
+        .output()
+        .expect("python3 with rerun-sdk is required: pip install -r .ci/requirements.txt");
+    assert!(
+        read.status.success(),
+        "rerun-sdk cannot read {}: {}",
+        rrd.display(),
+        String::from_utf8_lossy(&read.stderr)
+    );
+    let seen: serde_json::Value = serde_json::from_slice(&read.stdout).unwrap();
+    assert_eq!(seen["recordings"], 1, "{seen}");
+    let rows = seen["rows"].as_object().unwrap();
+    let rows_of = |prefix: &str| {
+        rows.iter().filter(|(k, _)| k.starts_with(prefix)).map(|(_, v)| v.as_u64().unwrap()).sum::<u64>()
+    };
+    assert!(rows_of("/tracking/executor") > 100, "{seen}");
+    assert!(rows_of("/world/robot") > 100, "{seen}");
 }
