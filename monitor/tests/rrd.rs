@@ -18,6 +18,20 @@ use protocol::session::{free_loopback_endpoint, wait_alive};
 use reach::experiment::run;
 use serde_json::Value;
 
+/// The `rerun` binary rerun-sdk ships (not the `rerun` script on PATH: that is a Python wrapper which
+/// would take the SIGINT and leave the binary running).
+fn rerun_binary() -> std::path::PathBuf {
+    let out = Command::new("python3")
+        .args([
+            "-c",
+            "import os, rerun_cli; print(os.path.join(os.path.dirname(rerun_cli.__file__), 'rerun'))",
+        ])
+        .output()
+        .expect("python3 is required");
+    assert!(out.status.success(), "rerun-sdk is required: pip install -r .ci/requirements.txt");
+    std::path::PathBuf::from(String::from_utf8(out.stdout).unwrap().trim())
+}
+
 fn sigint(pid: u32) {
     let ok = Command::new("kill").args(["-INT", &pid.to_string()]).status().map(|s| s.success());
     assert!(matches!(ok, Ok(true)), "kill -INT {pid}: {ok:?}");
@@ -67,8 +81,9 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     // a row once; the lockstep robot's 20 Hz republishing of an unanswered state is not).
     assert!(n("state_rows") >= 2000 && n("state_rows") <= n("states"), "{report}");
     assert!(n("command_rows") >= 2000, "{report}");
-    // ≤ 100 Hz of wall clock while the run moves; the lockstep run may take less than its 2 s.
-    assert!(n("tracking_rows") >= 20 && n("tracking_rows") == n("tracking_samples"), "{report}");
+    // ≤ 100 Hz of wall clock while the run moves, and the lockstep run takes less than its 2 s of robot
+    // time: 16-40 samples measured (fewer on a loaded machine), so only a handful is certain.
+    assert!(n("tracking_rows") >= 5 && n("tracking_rows") == n("tracking_samples"), "{report}");
     assert_eq!((n("skipped"), n("rerun_errors")), (0, 0), "{report}");
 
     let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/python/check_rrd.py");
@@ -146,4 +161,84 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
         "flange height in [{z_lo}, {z_hi}] m; at a {za} m, at b {zb} m"
     );
     assert!(entity("/world/robot/link_3/body")["static_rows"].as_u64().unwrap() >= 1);
+}
+
+/// `--connect-viewer`: the monitor streams to a running Rerun process (`rerun --save`, which receives
+/// like a viewer and writes what it receives) over gRPC on loopback; what that process wrote is read back
+/// with rerun-sdk: every state, tracking sample and arm frame the monitor logged arrived.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_streams_to_a_viewer_it_connects_to() {
+    let (world, data) = support::world(&[]).await;
+    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
+    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
+
+    // The receiving end: rerun from `pip install rerun-sdk==0.36.3`, on a free loopback port.
+    let port = free_loopback_endpoint().rsplit(':').next().unwrap().to_string();
+    let received = data.path().join("received.rrd");
+    let mut viewer = Command::new(rerun_binary())
+        .args(["--bind", "127.0.0.1", "--port", &port, "--save"])
+        .arg(&received)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start rerun");
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while std::net::TcpStream::connect(("127.0.0.1", port.parse::<u16>().unwrap())).is_err() {
+        assert!(Instant::now() < deadline, "rerun did not listen on {port} within 30 s");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+
+    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
+        .args(["--connect-viewer", &format!("127.0.0.1:{port}")])
+        .args(&flags)
+        .env("RUST_LOG", "info,zenoh=warn")
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start the monitor");
+    wait_alive(&world.session, &world.keys.alive("monitor", "lwr"), Duration::from_secs(30))
+        .await
+        .expect("the monitor came up");
+    let exec = ExecutorClient::new(&world.session, &world.keys);
+    run(&exec, "short", 1.0, Controller::High, &RunOptions::default(), false).await.unwrap();
+    tokio::time::sleep(Duration::from_millis(300)).await;
+
+    sigint(child.id());
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while child.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "the monitor did not stop within 30 s of Ctrl-C");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success(), "monitor exited with {}", out.status);
+    let report: Value = serde_json::from_slice(&out.stdout).expect("the monitor prints its report as JSON");
+    let n = |k: &str| report[k].as_u64().unwrap_or_else(|| panic!("{k} in {report}"));
+    assert!(n("state_rows") >= 2000, "{report}");
+    assert_eq!(n("rerun_errors"), 0, "{report}");
+
+    // The receiver flushed what it got once the stream closed; stop it as Ctrl-C does so it closes the file.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+    sigint(viewer.id());
+    let deadline = Instant::now() + Duration::from_secs(30);
+    while viewer.try_wait().unwrap().is_none() {
+        assert!(Instant::now() < deadline, "rerun did not stop within 30 s of Ctrl-C");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    // rerun's own --save writes a stream without the footer (a "legacy" file): read it as a stream.
+    let script = "import sys, json\nfrom rerun.experimental import RrdReader\nrows = {}\n\
+                  for c in RrdReader(sys.argv[1]).stream().to_chunks():\n    \
+                  rows[str(c.entity_path)] = rows.get(str(c.entity_path), 0) + (0 if c.is_static else c.num_rows)\n\
+                  print(json.dumps({'entities': {k: {'rows': v} for k, v in rows.items()}}))\n";
+    let out = Command::new("python3").args(["-c", script]).arg(&received).output().unwrap();
+    assert!(
+        out.status.success(),
+        "rerun-sdk reading {}: {}",
+        received.display(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let seen: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = |path: &str| seen["entities"][path]["rows"].as_u64().unwrap_or(0);
+    assert_eq!(rows("/robot/joints/joint_3/position/actual"), n("state_rows"), "{seen}");
+    assert_eq!(rows("/tracking/executor"), n("tracking_rows"), "{seen}");
+    assert_eq!(rows("/world/robot/link_7"), n("arm_frames"), "{seen}");
 }
