@@ -37,6 +37,36 @@ fn sigint(pid: u32) {
     assert!(matches!(ok, Ok(true)), "kill -INT {pid}: {ok:?}");
 }
 
+/// Stop `child` as Ctrl-C does and wait (≤ 30 s) for it to exit.
+async fn interrupt(child: &mut std::process::Child, what: &str) -> std::process::ExitStatus {
+    sigint(child.id());
+    let deadline = Instant::now() + Duration::from_secs(30);
+    loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            return s;
+        }
+        assert!(Instant::now() < deadline, "{what} did not stop within 30 s of Ctrl-C");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
+/// The monitor as a process on the world's network with the sink flags `sink`, once it is subscribed
+/// (it declares its liveliness token then: from then on it sees every state).
+async fn start_monitor(world: &reach::world::World, sink: &[&std::ffi::OsStr]) -> std::process::Child {
+    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
+    let child = Command::new(env!("CARGO_BIN_EXE_monitor"))
+        .args(sink)
+        .args(&flags)
+        .env("RUST_LOG", "info,zenoh=warn")
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start the monitor");
+    wait_alive(&world.session, &world.keys.alive("monitor", "lwr"), Duration::from_secs(30))
+        .await
+        .expect("the monitor came up");
+    child
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     let (world, data) = support::world(&[]).await;
@@ -44,34 +74,14 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
 
     let rrd = data.path().join("run.rrd");
-    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
-        .arg("--save")
-        .arg(&rrd)
-        .args(&flags)
-        .env("RUST_LOG", "info,zenoh=warn")
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("start the monitor");
-    // The monitor declares its liveliness token once subscribed: from then on it sees every state.
-    wait_alive(&world.session, &world.keys.alive("monitor", "lwr"), Duration::from_secs(30))
-        .await
-        .expect("the monitor came up");
+    let mut child = start_monitor(&world, &["--save".as_ref(), rrd.as_os_str()]).await;
 
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let job = run(&exec, "short", 1.0, Controller::High, &RunOptions::default(), false).await.unwrap();
     let tracking = job.tracking.expect("a completed run has Table I statistics");
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    sigint(child.id());
-    let deadline = Instant::now() + Duration::from_secs(30);
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(Instant::now() < deadline, "the monitor did not stop within 30 s of Ctrl-C");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let status = interrupt(&mut child, "the monitor").await;
     let out = child.wait_with_output().unwrap();
     assert!(status.success(), "monitor exited with {status}");
     let report: Value = serde_json::from_slice(&out.stdout).expect("the monitor prints its report as JSON");
@@ -188,27 +198,13 @@ async fn a_run_streams_to_a_viewer_it_connects_to() {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
 
-    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
-    let mut child = Command::new(env!("CARGO_BIN_EXE_monitor"))
-        .args(["--connect-viewer", &format!("127.0.0.1:{port}")])
-        .args(&flags)
-        .env("RUST_LOG", "info,zenoh=warn")
-        .stdout(Stdio::piped())
-        .spawn()
-        .expect("start the monitor");
-    wait_alive(&world.session, &world.keys.alive("monitor", "lwr"), Duration::from_secs(30))
-        .await
-        .expect("the monitor came up");
+    let addr = format!("127.0.0.1:{port}");
+    let mut child = start_monitor(&world, &["--connect-viewer".as_ref(), addr.as_ref()]).await;
     let exec = ExecutorClient::new(&world.session, &world.keys);
     run(&exec, "short", 1.0, Controller::High, &RunOptions::default(), false).await.unwrap();
     tokio::time::sleep(Duration::from_millis(300)).await;
 
-    sigint(child.id());
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while child.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < deadline, "the monitor did not stop within 30 s of Ctrl-C");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    interrupt(&mut child, "the monitor").await;
     let out = child.wait_with_output().unwrap();
     assert!(out.status.success(), "monitor exited with {}", out.status);
     let report: Value = serde_json::from_slice(&out.stdout).expect("the monitor prints its report as JSON");
@@ -218,12 +214,7 @@ async fn a_run_streams_to_a_viewer_it_connects_to() {
 
     // The receiver flushed what it got once the stream closed; stop it as Ctrl-C does so it closes the file.
     tokio::time::sleep(Duration::from_millis(500)).await;
-    sigint(viewer.id());
-    let deadline = Instant::now() + Duration::from_secs(30);
-    while viewer.try_wait().unwrap().is_none() {
-        assert!(Instant::now() < deadline, "rerun did not stop within 30 s of Ctrl-C");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    }
+    interrupt(&mut viewer, "rerun").await;
     // rerun's own --save writes a stream without the footer (a "legacy" file): read it as a stream.
     let script = "import sys, json\nfrom rerun.experimental import RrdReader\nrows = {}\n\
                   for c in RrdReader(sys.argv[1]).stream().to_chunks():\n    \
