@@ -70,8 +70,8 @@ async fn start_monitor(world: &reach::world::World, sink: &[&std::ffi::OsStr]) -
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
     let (world, data) = support::world(&[]).await;
-    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
-    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
+    let (a, b) = support::SHORT_REACH;
+    support::store_short_reach(&world).await;
 
     let rrd = data.path().join("run.rrd");
     let mut child = start_monitor(&world, &["--save".as_ref(), rrd.as_os_str()]).await;
@@ -179,8 +179,7 @@ async fn a_run_is_saved_to_an_rrd_that_rerun_reads_back() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_streams_to_a_viewer_it_connects_to() {
     let (world, data) = support::world(&[]).await;
-    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
-    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
+    support::store_short_reach(&world).await;
 
     // The receiving end: rerun from `pip install rerun-sdk==0.36.3`, on a free loopback port.
     let port = free_loopback_endpoint().rsplit(':').next().unwrap().to_string();

@@ -205,15 +205,11 @@ async fn main() -> anyhow::Result<()> {
             Ok(())
         }
         Command::Router { zenoh } => {
-            let session = reach::router::open(&zenoh).await.map_err(anyhow::Error::msg)?;
-            let listen = if zenoh.listen.is_empty() {
-                vec![reach::router::DEFAULT_LISTEN.into()]
-            } else {
-                zenoh.listen
-            };
-            eprintln!("zenoh router {} listening on {} (Ctrl-C stops it)", session.zid(), listen.join(", "));
+            let router = reach::router::open(&zenoh).await.map_err(anyhow::Error::msg)?;
+            let (zid, listen) = (router.session.zid(), router.listen.join(", "));
+            eprintln!("zenoh router {zid} listening on {listen} (Ctrl-C stops it)");
             protocol::cli::ctrl_c().await;
-            session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
+            router.session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
             Ok(())
         }
         Command::Paper { world: args, out, scenario, kappa } => {

@@ -45,6 +45,8 @@ pub struct Check {
 /// Every period of one run the figures show.
 pub struct Trace {
     pub task: String,
+    /// A movement the planner synthesized (Task12, Task21), not a demonstrated one.
+    pub synthesized: bool,
     pub controller: Controller,
     pub kappa: f64,
     pub samples: RunSamples,
@@ -98,9 +100,9 @@ pub async fn run_paper(
         progress(&Progress { step, steps, what });
     };
     let mut traces = Vec::new();
-    let mut keep = |task: &str, controller, kappa, job: &mut RunJob| {
+    let mut keep = |task: &str, synthesized, controller, kappa, job: &mut RunJob| {
         if let Some(samples) = job.samples.take() {
-            traces.push(Trace { task: task.into(), controller, kappa, samples });
+            traces.push(Trace { task: task.into(), synthesized, controller, kappa, samples });
         }
     };
     for m in movements {
@@ -119,7 +121,7 @@ pub async fn run_paper(
         for (i, c) in [Controller::High, Controller::Low].into_iter().enumerate() {
             tell(format!("{task} ({}) with {} at κ = 1", m.name, c.as_str()));
             let mut job = tracked(run(&exec, &m.name, 1.0, c, &opts, true).await?, task)?;
-            keep(task, c, 1.0, &mut job);
+            keep(task, false, c, 1.0, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             sums[i] = t.sum_mean;
             rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa: 1.0, tracking: t });
@@ -128,7 +130,7 @@ pub async fn run_paper(
             tell(format!("{task} ({}) with C_low+tau_ff at κ = {kappa}", m.name));
             let c = Controller::LowWithFeedForward;
             let mut job = tracked(run(&exec, &m.name, kappa, c, &opts, kappa == 1.0).await?, task)?;
-            keep(task, c, kappa, &mut job);
+            keep(task, false, c, kappa, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             if kappa == 1.0 {
                 sums[2] = t.sum_mean;
@@ -185,7 +187,7 @@ pub async fn run_paper(
             tell(format!("{task} with C_low+tau_ff at κ = {kappa}"));
             let c = Controller::LowWithFeedForward;
             let mut job = tracked(run(&exec, &task.to_lowercase(), kappa, c, &opts, true).await?, task)?;
-            keep(task, c, kappa, &mut job);
+            keep(task, true, c, kappa, &mut job);
             let t = job.tracking.expect("completed runs have statistics");
             sums.push(t.sum_mean);
             rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
@@ -267,8 +269,7 @@ pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
     let mut synthesized: Vec<TaskRuns> = Vec::new();
     let mut paths = Vec::new();
     for t in traces {
-        let synthesized_task = t.task.starts_with("Task12") || t.task.starts_with("Task21");
-        let (panels, label) = if synthesized_task {
+        let (panels, label) = if t.synthesized {
             (&mut synthesized, format!("κ = {}", t.kappa))
         } else if t.kappa == 1.0 {
             (&mut demonstrated, figures::controller_label(t.controller).to_string())
@@ -280,8 +281,8 @@ pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
             Some(p) => p.runs.push(series),
             None => panels.push(TaskRuns::new(t.task.clone(), vec![series])),
         }
-        if t.kappa == 1.0 && (synthesized_task || t.controller == Controller::High) {
-            let (kind, what) = if synthesized_task {
+        if t.kappa == 1.0 && (t.synthesized || t.controller == Controller::High) {
+            let (kind, what) = if t.synthesized {
                 (PathKind::Synthesized, "synthesized")
             } else {
                 (PathKind::Demonstrated, "demonstrated")

@@ -8,9 +8,15 @@ use protocol::zenoh::Session;
 /// The endpoint a router listens on when none is given (the same as `reach up`'s).
 pub const DEFAULT_LISTEN: &str = "tcp/127.0.0.1:7447";
 
+/// A running router and the endpoints it listens on.
+pub struct Router {
+    pub session: Session,
+    pub listen: Vec<String>,
+}
+
 /// Open a router with `args` (mode forced to router; `--listen` defaults to [`DEFAULT_LISTEN`]). Its
 /// admin space (`@/<zid>/router`: who is connected, as what, over which links) is readable, not writable.
-pub async fn open(args: &CommonArgs) -> Result<Session, String> {
+pub async fn open(args: &CommonArgs) -> Result<Router, String> {
     if args.mode == ZenohMode::Client {
         return Err("reach router is a router; --mode client makes no sense here".into());
     }
@@ -23,7 +29,8 @@ pub async fn open(args: &CommonArgs) -> Result<Session, String> {
     config
         .insert_json5("adminspace", r#"{ enabled: true, permissions: { read: true, write: false } }"#)
         .map_err(|e| format!("adminspace: {e}"))?;
-    protocol::zenoh::open(config)
+    let session = protocol::zenoh::open(config)
         .await
-        .map_err(|e| format!("cannot open the router on {}: {e}", args.listen.join(", ")))
+        .map_err(|e| format!("cannot open the router on {}: {e}", args.listen.join(", ")))?;
+    Ok(Router { session, listen: args.listen })
 }

@@ -15,8 +15,7 @@ use reach::stages::workspace_root;
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_is_recorded_with_a_schema_on_every_channel() {
     let (world, data) = support::world(&[]).await;
-    let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
-    support::store_minimum_jerk(&world, "short", &a, &b, 2.0, 200).await;
+    support::store_short_reach(&world).await;
 
     let path = data.path().join("all.mcap");
     let (stop_tx, stop_rx) = tokio::sync::oneshot::channel::<()>();

@@ -300,18 +300,23 @@ pub fn write_png(path: &Path, png: &[u8]) -> Result<(), FigureError> {
     std::fs::write(path, png).map_err(|source| FigureError::Write { path: path.to_path_buf(), source })
 }
 
+/// The e(t) figures' layout: one panel per task, stacked, 480 px each.
+fn stacked(title: &str, panels: Vec<Panel>) -> Layout {
+    Layout {
+        width: 1300,
+        height: 80 + 480 * panels.len(),
+        title: Some(title.into()),
+        cols: 1,
+        panels,
+        legend_below: false,
+    }
+}
+
 /// Fig. 3 as PNG bytes: e(t) (log scale) of each task's runs, one panel per task. Runs given in the order
 /// C_high, C_low, C_low + τ_ff are green, red and blue, as in the paper.
 pub fn render_controller_comparison(tasks: &[TaskRuns]) -> Result<Vec<u8>, FigureError> {
     let panels = tracking_panels("Fig. 3", tasks, &PALETTE, TimeAxis::Seconds)?;
-    encode(&Layout {
-        width: 1300,
-        height: 80 + 480 * panels.len(),
-        title: Some("Fig. 3 — tracking error e(t) (eq. 20) of demonstrated movements".into()),
-        cols: 1,
-        panels,
-        legend_below: false,
-    })
+    encode(&stacked("Fig. 3 — tracking error e(t) (eq. 20) of demonstrated movements", panels))
 }
 
 /// Fig. 3 into `path`.
@@ -323,14 +328,7 @@ pub fn controller_comparison(path: &Path, tasks: &[TaskRuns]) -> Result<(), Figu
 /// one panel per task, over seconds of each run or normalised time.
 pub fn render_synthesized_tracking(tasks: &[TaskRuns], time_axis: TimeAxis) -> Result<Vec<u8>, FigureError> {
     let panels = tracking_panels("Fig. 6", tasks, &KAPPA, time_axis)?;
-    encode(&Layout {
-        width: 1300,
-        height: 80 + 480 * panels.len(),
-        title: Some("Fig. 6 — tracking error e(t) of the synthesized movements, C_{low} + τ_{ff}".into()),
-        cols: 1,
-        panels,
-        legend_below: false,
-    })
+    encode(&stacked("Fig. 6 — tracking error e(t) of the synthesized movements, C_{low} + τ_{ff}", panels))
 }
 
 /// Fig. 6 into `path`.

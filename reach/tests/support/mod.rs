@@ -22,6 +22,16 @@ pub async fn world(plant_args: &[&str]) -> (World, tempfile::TempDir) {
     (World::start(&options).await.unwrap(), data)
 }
 
+/// The short reach of the recording and monitor tests: from and to (rad), 2 s.
+pub const SHORT_REACH: ([f64; 7], [f64; 7]) =
+    ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.0, 0.6, 0.2, -1.1, 0.2, 0.8, 0.2]);
+
+/// Store [`SHORT_REACH`] as the demonstration and kinematic CMP `short` (2 s, fitted on 201 points).
+pub async fn store_short_reach(world: &World) {
+    let (a, b) = SHORT_REACH;
+    store_minimum_jerk(world, "short", &a, &b, 2.0, 200).await;
+}
+
 /// Store a minimum-jerk reach from `a` to `b` over `duration` s (fitted on `samples` + 1 points) as the
 /// demonstration and kinematic CMP `name`.
 pub async fn store_minimum_jerk(
