@@ -8,7 +8,7 @@ use database::api::{BuildRequest, NearestRequest};
 use database::store::{BuildStatus, NewCmp, NewDemonstration, Provenance};
 use database::DbClient;
 use primitives::{Cmp, Dmp, DmpConfig, Regression};
-use protocol::session::{free_loopback_endpoint, open_loopback};
+use protocol::session::{open_loopback, reserve_loopback_endpoint};
 use protocol::Keys;
 
 struct Process(Child);
@@ -78,9 +78,9 @@ fn new_demo(name: &str, cmp: &Cmp) -> NewDemonstration {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn database_process_serves_records_builds_and_queries() {
     let dir = tempfile::tempdir().unwrap();
-    let endpoint = free_loopback_endpoint();
-    let _db = start(dir.path(), &endpoint);
-    let session = open_loopback(None, &[endpoint]).await.unwrap();
+    let endpoint = reserve_loopback_endpoint();
+    let _db = start(dir.path(), endpoint.as_str());
+    let session = open_loopback(None, &[endpoint.to_string()]).await.unwrap();
     let client = DbClient::new(&session, &Keys::default());
     protocol::session::wait_alive(&session, "reach/alive/database/**", Duration::from_secs(20))
         .await
@@ -196,7 +196,7 @@ fn corrupt_or_newer_store_is_refused_and_left_untouched() {
     std::fs::write(&file, b"this is not a database, and it must survive").unwrap();
     let before = std::fs::read(&file).unwrap();
     let out = Command::new(env!("CARGO_BIN_EXE_database"))
-        .args(["--listen", &free_loopback_endpoint(), "--no-multicast-scouting", "--data-dir"])
+        .args(["--listen", "tcp/127.0.0.1:0", "--no-multicast-scouting", "--data-dir"])
         .arg(dir.path())
         .output()
         .unwrap();

@@ -14,7 +14,7 @@ use executor::controller::Controller;
 use executor::run::RunOptions;
 use executor::ExecutorClient;
 use protocol::cli::CommonArgs;
-use protocol::session::{free_loopback_endpoint, wait_alive};
+use protocol::session::{reserve_loopback_endpoint, wait_alive};
 use reach::experiment::run;
 use serde_json::Value;
 
@@ -53,7 +53,7 @@ async fn interrupt(child: &mut std::process::Child, what: &str) -> std::process:
 /// The monitor as a process on the world's network with the sink flags `sink`, once it is subscribed
 /// (it declares its liveliness token then: from then on it sees every state).
 async fn start_monitor(world: &reach::world::World, sink: &[&std::ffi::OsStr]) -> std::process::Child {
-    let flags = CommonArgs::loopback(&world.endpoints(), &[free_loopback_endpoint()]).to_args();
+    let flags = CommonArgs::loopback(&world.endpoints(), &["tcp/127.0.0.1:0".to_string()]).to_args();
     let child = Command::new(env!("CARGO_BIN_EXE_monitor"))
         .args(sink)
         .args(&flags)
@@ -182,17 +182,18 @@ async fn a_run_streams_to_a_viewer_it_connects_to() {
     support::store_short_reach(&world).await;
 
     // The receiving end: rerun from `pip install rerun-sdk==0.36.3`, on a free loopback port.
-    let port = free_loopback_endpoint().rsplit(':').next().unwrap().to_string();
+    let held = reserve_loopback_endpoint();
+    let port = held.port();
     let received = data.path().join("received.rrd");
     let mut viewer = Command::new(rerun_binary())
-        .args(["--bind", "127.0.0.1", "--port", &port, "--save"])
+        .args(["--bind", "127.0.0.1", "--port", &port.to_string(), "--save"])
         .arg(&received)
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
         .expect("start rerun");
     let deadline = Instant::now() + Duration::from_secs(30);
-    while std::net::TcpStream::connect(("127.0.0.1", port.parse::<u16>().unwrap())).is_err() {
+    while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
         assert!(Instant::now() < deadline, "rerun did not listen on {port} within 30 s");
         tokio::time::sleep(Duration::from_millis(100)).await;
     }

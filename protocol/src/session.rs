@@ -60,11 +60,52 @@ pub fn loopback_config(listen: Option<&str>, connect: &[String]) -> Config {
     config
 }
 
-/// A `tcp/127.0.0.1:PORT` endpoint on a port that was free a moment ago, for a test process that others
-/// must connect to (zenoh does not report the port it picked for `:0` on loopback).
-pub fn free_loopback_endpoint() -> String {
-    let l = std::net::TcpListener::bind("127.0.0.1:0").expect("bind an ephemeral loopback port");
-    format!("tcp/127.0.0.1:{}", l.local_addr().expect("local addr").port())
+/// A `tcp/127.0.0.1:PORT` endpoint held for a process that others must connect to (zenoh does not report
+/// the port it picked for `:0`, so the launcher picks it).
+///
+/// The port stays reserved while this value lives: a socket bound to it with `SO_REUSEADDR` but not
+/// listening. Zenoh's listener (which sets `SO_REUSEADDR` too) can still bind and listen on it, while the
+/// kernel hands it to no other `bind(…:0)` and to no outgoing connection as its source port. Picking a
+/// free port and releasing it at once lost that race in CI about once per run of the suite: with 30
+/// zenoh processes connecting on loopback, another test's connection took the port in the ~100 ms before
+/// the stage bound it ("Address already in use").
+pub struct LoopbackEndpoint {
+    endpoint: String,
+    _hold: tokio::net::TcpSocket,
+}
+
+impl LoopbackEndpoint {
+    /// Reserve a free loopback port.
+    pub fn reserve() -> Result<Self, ProtocolError> {
+        let fail = |e: std::io::Error| ProtocolError::Config(format!("cannot reserve a loopback port: {e}"));
+        let hold = tokio::net::TcpSocket::new_v4().map_err(fail)?;
+        hold.set_reuseaddr(true).map_err(fail)?;
+        hold.bind(std::net::SocketAddr::from(([127, 0, 0, 1], 0))).map_err(fail)?;
+        let port = hold.local_addr().map_err(fail)?.port();
+        Ok(Self { endpoint: format!("tcp/127.0.0.1:{port}"), _hold: hold })
+    }
+
+    /// `tcp/127.0.0.1:PORT`.
+    pub fn as_str(&self) -> &str {
+        &self.endpoint
+    }
+
+    /// The port alone (for a program that takes `--port`).
+    pub fn port(&self) -> u16 {
+        self.endpoint.rsplit(':').next().and_then(|p| p.parse().ok()).expect("we formatted it")
+    }
+}
+
+impl std::fmt::Display for LoopbackEndpoint {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.endpoint)
+    }
+}
+
+/// A held loopback endpoint for a test process (see [`LoopbackEndpoint`]); panics if the machine has no
+/// free loopback port.
+pub fn reserve_loopback_endpoint() -> LoopbackEndpoint {
+    LoopbackEndpoint::reserve().expect("reserve a loopback port")
 }
 
 /// Open a loopback peer for tests (see [`loopback_config`]).
@@ -120,4 +161,25 @@ pub fn declare_control_publisher(
         .priority(Priority::RealTime)
         .congestion_control(cc)
         .wait()?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_reserved_port_is_zenohs_to_listen_on_and_nobody_elses() {
+        let held = LoopbackEndpoint::reserve().unwrap();
+        // Nobody else is handed the port while it is held: 200 more reservations all differ from it.
+        let others: Vec<LoopbackEndpoint> = (0..200).map(|_| LoopbackEndpoint::reserve().unwrap()).collect();
+        assert!(others.iter().all(|o| o.port() != held.port()), "{held} handed out twice");
+        // …but a zenoh peer listens on it (while it is held), and another connects there.
+        let server = open_loopback(Some(held.as_str()), &[]).await.unwrap();
+        let client = open_loopback(None, &[held.to_string()]).await.unwrap();
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        while !client.info().peers_zid().await.any(|z| z == server.zid()) {
+            assert!(tokio::time::Instant::now() < deadline, "no session through {held}");
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+    }
 }

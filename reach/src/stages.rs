@@ -12,7 +12,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use protocol::cli::{CommonArgs, ZenohMode};
-use protocol::session::{free_loopback_endpoint, wait_alive};
+use protocol::session::{wait_alive, LoopbackEndpoint};
 use protocol::zenoh::Session;
 
 /// Where the stage binaries are: `REACH_BIN_DIR`, else the directory of the running executable (cargo
@@ -48,6 +48,8 @@ pub struct Stage {
     pub child: Child,
     /// The endpoint others reach it on: its own listener in the mesh, the router's behind a router.
     pub endpoint: String,
+    /// The mesh listener's port, held for the stage's lifetime (see [`LoopbackEndpoint`]).
+    pub port: Option<LoopbackEndpoint>,
 }
 
 impl Stage {
@@ -143,13 +145,13 @@ impl Launch {
         args: &[&str],
         connect: &[String],
     ) -> Result<Stage, String> {
-        let (endpoint, zenoh) = match &self.network {
+        let (endpoint, port, zenoh) = match &self.network {
             Network::Mesh => {
-                let endpoint = free_loopback_endpoint();
-                let zenoh = self.network.zenoh_args(connect, Some(&endpoint));
-                (endpoint, zenoh)
+                let port = LoopbackEndpoint::reserve().map_err(|e| format!("{name}: {e}"))?;
+                let zenoh = self.network.zenoh_args(connect, Some(port.as_str()));
+                (port.to_string(), Some(port), zenoh)
             }
-            Network::Router(router) => (router.clone(), self.network.zenoh_args(&[], None)),
+            Network::Router(router) => (router.clone(), None, self.network.zenoh_args(&[], None)),
         };
         let mut cmd = Command::new(binary(binary_name)?);
         cmd.args(args).args(zenoh_flags(&zenoh));
@@ -160,7 +162,7 @@ impl Launch {
             cmd.stderr(f);
         }
         let child = cmd.spawn().map_err(|e| format!("cannot start {name} ({binary_name}): {e}"))?;
-        Ok(Stage { name: name.into(), child, endpoint })
+        Ok(Stage { name: name.into(), child, endpoint, port })
     }
 }
 

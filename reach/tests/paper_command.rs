@@ -3,8 +3,6 @@
 
 use std::process::Command;
 
-use protocol::session::free_loopback_endpoint;
-
 #[test]
 fn reach_paper_writes_table_one_beside_the_papers() {
     let dir = tempfile::tempdir().unwrap();
@@ -18,7 +16,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
             "--data-dir",
             dir.path().join("data").to_str().unwrap(),
         ])
-        .args(["--listen", &free_loopback_endpoint()])
+        .args(["--listen", "tcp/127.0.0.1:0"])
         .args(["--rerun", dir.path().join("paper.rrd").to_str().unwrap()])
         .current_dir(&root)
         .env("RUST_LOG", "warn")

@@ -8,21 +8,23 @@ mod support;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-use protocol::session::free_loopback_endpoint;
+use protocol::session::reserve_loopback_endpoint;
 use reach::paper::{run_paper, PaperOptions};
 use reach::stages::{workspace_root, Launch, Network, Stage};
 use reach::world::{World, WorldOptions};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 4)]
 async fn the_stages_reach_each_other_only_through_the_router() {
-    let router_endpoint = free_loopback_endpoint();
+    let router_port = reserve_loopback_endpoint();
+    let router_endpoint = router_port.to_string();
     let child = Command::new(env!("CARGO_BIN_EXE_reach"))
         .args(["router", "--listen", &router_endpoint, "--no-multicast-scouting"])
         .env("RUST_LOG", "warn")
         .stdin(Stdio::null())
         .spawn()
         .unwrap();
-    let mut router = Stage { name: "router".into(), child, endpoint: router_endpoint.clone() };
+    let mut router =
+        Stage { name: "router".into(), child, endpoint: router_endpoint.clone(), port: Some(router_port) };
 
     let data = tempfile::tempdir().unwrap();
     let options = WorldOptions {

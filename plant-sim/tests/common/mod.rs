@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use protocol::robot_client::RobotClient;
-use protocol::session::{free_loopback_endpoint, open_loopback};
+use protocol::session::{open_loopback, reserve_loopback_endpoint, LoopbackEndpoint};
 use protocol::zenoh::Session;
 use protocol::Keys;
 
@@ -15,11 +15,13 @@ use protocol::Keys;
 pub struct PlantProcess {
     pub child: Child,
     pub endpoint: String,
+    _port: LoopbackEndpoint,
 }
 
 impl PlantProcess {
     pub fn start(extra: &[&str]) -> Self {
-        let endpoint = free_loopback_endpoint();
+        let port = reserve_loopback_endpoint();
+        let endpoint = port.to_string();
         let child = Command::new(env!("CARGO_BIN_EXE_plant-sim"))
             .args(["run", "--listen", &endpoint, "--no-multicast-scouting"])
             .args(extra)
@@ -27,7 +29,7 @@ impl PlantProcess {
             .stdin(Stdio::null())
             .spawn()
             .expect("start plant-sim");
-        Self { child, endpoint }
+        Self { child, endpoint, _port: port }
     }
 }
 

@@ -10,13 +10,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-use protocol::session::{free_loopback_endpoint, open_loopback, wait_alive};
+use protocol::session::{open_loopback, reserve_loopback_endpoint, wait_alive, LoopbackEndpoint};
 use protocol::zenoh::Session;
 
 /// A child process, killed when dropped.
 pub struct Process {
     pub child: Child,
     pub endpoint: String,
+    _port: LoopbackEndpoint,
 }
 
 impl Process {
@@ -52,7 +53,8 @@ pub fn binary(name: &str) -> PathBuf {
 
 /// Start `binary args...` listening on a fresh endpoint and connecting to `connect`.
 pub fn start(name: &str, args: &[&str], connect: &[String]) -> Process {
-    let endpoint = free_loopback_endpoint();
+    let port = reserve_loopback_endpoint();
+    let endpoint = port.to_string();
     let mut cmd = Command::new(binary(name));
     cmd.args(args).args(["--listen", &endpoint, "--no-multicast-scouting"]);
     for c in connect {
@@ -64,7 +66,7 @@ pub fn start(name: &str, args: &[&str], connect: &[String]) -> Process {
         .stdin(Stdio::null())
         .spawn()
         .unwrap_or_else(|e| panic!("start {name}: {e}"));
-    Process { child, endpoint }
+    Process { child, endpoint, _port: port }
 }
 
 pub fn workspace_root() -> PathBuf {
