@@ -50,7 +50,9 @@ type ModeReply = tokio::sync::oneshot::Sender<Result<ModeStatus, ErrorReply>>;
 
 /// What reaches the control thread.
 enum Event {
-    Command(ZBytes, Encoding),
+    /// A command, with the moment zenoh delivered it to this process (real time judges it by that, not by
+    /// when the control thread got round to it).
+    Command(ZBytes, Encoding, Instant),
     Disturbance(ZBytes, Encoding),
     Mode(ModeRequest, ModeReply),
     Shutdown,
@@ -77,7 +79,12 @@ pub async fn serve(
     };
     let _commands = session
         .declare_subscriber(keys.command())
-        .callback(forward(tx.clone(), Event::Command))
+        .callback({
+            let tx = tx.clone();
+            move |s: protocol::zenoh::sample::Sample| {
+                let _ = tx.send(Event::Command(s.payload().clone(), s.encoding().clone(), Instant::now()));
+            }
+        })
         .await
         .map_err(|e| anyhow::anyhow!("declare command subscriber: {e}"))?;
     let _disturbances = session
@@ -90,9 +97,12 @@ pub async fn serve(
     let mode_task = tokio::spawn(serve_mode(session.clone(), keys.mode(), tx.clone()));
     let _alive = declare_alive(&session, &keys, "plant-sim", &options.instance).await?;
 
-    let control = std::thread::Builder::new()
-        .name("plant-control".into())
-        .spawn(move || ControlLoop::new(plant, rx, state_pub, options).run())?;
+    let control = std::thread::Builder::new().name("plant-control".into()).spawn(move || {
+        if options.clock == ClockMode::Realtime {
+            precise_timers();
+        }
+        ControlLoop::new(plant, rx, state_pub, options).run()
+    })?;
     tracing::info!(robot = keys.robot(), "plant serving {}", keys.state());
 
     shutdown.await;
@@ -163,6 +173,25 @@ impl RateLimited {
     }
 }
 
+/// Let this thread's timed waits end when asked, not up to 50 µs later (Linux's default timer slack for a
+/// normal thread, which lets the kernel batch wake-ups). The real-time loop sleeps until each period ends;
+/// the client's window for a command runs from the loop's wake-up that published the state to its next
+/// wake-up, so the variation of its lateness from one period to the next (up to the slack) is taken
+/// from, or added to, that window at random. Measured over
+/// 60 s runs (`--test realtime_run`, 4 pairs alternating on the 2-core VM): the loop's median wake-up
+/// lateness 70-80 µs with the default slack, 20-30 µs with 1 ns.
+#[cfg(target_os = "linux")]
+fn precise_timers() {
+    // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread.
+    let r = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+    if r != 0 {
+        tracing::warn!("could not set the control thread's timer slack: {}", std::io::Error::last_os_error());
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn precise_timers() {}
+
 /// The control thread: owns the plant, the reusable buffers, and the clock.
 struct ControlLoop {
     plant: Plant,
@@ -178,6 +207,8 @@ struct ControlLoop {
     /// Real time: when the newest state was published (until a command answers it), and the latencies.
     published_at: Option<Instant>,
     latency: LatencyHistogram,
+    /// Real time: how late the loop woke at the end of each period (its own scheduling jitter).
+    wake_lateness: LatencyHistogram,
 }
 
 /// What handling one event asks of the loop.
@@ -208,6 +239,7 @@ impl ControlLoop {
             monitor,
             published_at: None,
             latency: LatencyHistogram::default(),
+            wake_lateness: LatencyHistogram::default(),
         }
     }
 
@@ -244,7 +276,7 @@ impl ControlLoop {
     fn handle(&mut self, event: Event) -> Next {
         match event {
             Event::Shutdown => Next::Stop,
-            Event::Command(bytes, enc) => self.handle_command(&bytes, &enc),
+            Event::Command(bytes, enc, arrived) => self.handle_command(&bytes, &enc, arrived),
             Event::Disturbance(bytes, enc) => {
                 let mut d = std::mem::take(&mut self.disturbance);
                 let r = Self::decode(&bytes, &enc, &mut d)
@@ -270,7 +302,7 @@ impl ControlLoop {
         }
     }
 
-    fn handle_command(&mut self, bytes: &ZBytes, enc: &Encoding) -> Next {
+    fn handle_command(&mut self, bytes: &ZBytes, enc: &Encoding, arrived: Instant) -> Next {
         let mut cmd = std::mem::take(&mut self.command);
         let next = match Self::decode(bytes, enc, &mut cmd) {
             Err(e) => {
@@ -294,7 +326,7 @@ impl ControlLoop {
                         if self.options.clock == ClockMode::Realtime {
                             if verdict == SeqVerdict::Current {
                                 if let Some(at) = self.published_at.take() {
-                                    self.latency.record(at.elapsed());
+                                    self.latency.record(arrived.saturating_duration_since(at));
                                 }
                             }
                             let now = Duration::from_secs_f64(self.plant.time());
@@ -341,6 +373,7 @@ impl ControlLoop {
             commands_missed: c.missed,
             last_rejection: c.last_rejection.clone(),
             command_latency: self.latency.summary(),
+            wake_lateness: self.wake_lateness.summary(),
             periods_streamed: self.monitor.periods_streamed,
             periods_stale: self.monitor.periods_stale,
         }
@@ -386,6 +419,7 @@ impl ControlLoop {
                     Err(RecvTimeoutError::Disconnected) => return,
                 }
             }
+            self.wake_lateness.record(Instant::now().saturating_duration_since(next));
             let now = Duration::from_secs_f64(self.plant.time() + self.plant.period());
             let outcome = self.monitor.end_period(self.plant.mode(), now);
             if outcome.missed {

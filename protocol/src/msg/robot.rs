@@ -425,6 +425,10 @@ pub struct ModeStatus {
     /// robot → client → robot), over every on-time command since the robot started.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command_latency: Option<LatencySummary>,
+    /// Real time: how late the robot's control loop woke at the end of each period (its scheduling
+    /// jitter; its change from one period to the next shortens or lengthens the client's window).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wake_lateness: Option<LatencySummary>,
     /// Real time: periods closed while a client streamed commands, and those without the command
     /// answering their state (it came late or never): FRI's measure of a client keeping up.
     #[serde(default)]
