@@ -50,8 +50,8 @@ type ModeReply = tokio::sync::oneshot::Sender<Result<ModeStatus, ErrorReply>>;
 
 /// What reaches the control thread.
 enum Event {
-    /// A command, with the moment zenoh delivered it to this process (real time judges it by that, not by
-    /// when the control thread got round to it).
+    /// A command, with the moment zenoh delivered it to this process (real time measures the command
+    /// latency to that moment, not to when the control thread got round to it).
     Command(ZBytes, Encoding, Instant),
     Disturbance(ZBytes, Encoding),
     Mode(ModeRequest, ModeReply),
@@ -177,9 +177,9 @@ impl RateLimited {
 /// normal thread, which lets the kernel batch wake-ups). The real-time loop sleeps until each period ends;
 /// the client's window for a command runs from the loop's wake-up that published the state to its next
 /// wake-up, so the variation of its lateness from one period to the next (up to the slack) is taken
-/// from, or added to, that window at random. Measured over
-/// 60 s runs (`--test realtime_run`, 4 pairs alternating on the 2-core VM): the loop's median wake-up
-/// lateness 70-80 µs with the default slack, 20-30 µs with 1 ns.
+/// from, or added to, that window at random. Measured over 60 s runs (`--test realtime_run`, 4 pairs
+/// alternating on the 2-core VM): the loop's median wake-up lateness 70-80 µs with the default slack,
+/// 20-30 µs with 1 ns (docs/BENCHMARKS.md, "Timer slack").
 #[cfg(target_os = "linux")]
 fn precise_timers() {
     // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread.

@@ -66,11 +66,12 @@ pub fn loopback_config(listen: Option<&str>, connect: &[String]) -> Config {
 /// The port stays reserved while this value lives: a socket bound to it with `SO_REUSEADDR` but not
 /// listening. Zenoh's listener (which sets `SO_REUSEADDR` too) can still bind and listen on it, while the
 /// kernel hands it to no other `bind(…:0)` and to no outgoing connection as its source port. Picking a
-/// free port and releasing it at once lost that race in CI about once per run of the suite: with 30
-/// zenoh processes connecting on loopback, another test's connection took the port in the ~100 ms before
-/// the stage bound it ("Address already in use").
+/// free port and releasing it at once lost that race in a CI run: with ~30 zenoh processes connecting on
+/// loopback, another test's connection took the port in the ~100 ms before the stage bound it ("Address
+/// already in use").
 pub struct LoopbackEndpoint {
     endpoint: String,
+    port: u16,
     _hold: tokio::net::TcpSocket,
 }
 
@@ -82,7 +83,7 @@ impl LoopbackEndpoint {
         hold.set_reuseaddr(true).map_err(fail)?;
         hold.bind(std::net::SocketAddr::from(([127, 0, 0, 1], 0))).map_err(fail)?;
         let port = hold.local_addr().map_err(fail)?.port();
-        Ok(Self { endpoint: format!("tcp/127.0.0.1:{port}"), _hold: hold })
+        Ok(Self { endpoint: format!("tcp/127.0.0.1:{port}"), port, _hold: hold })
     }
 
     /// `tcp/127.0.0.1:PORT`.
@@ -92,7 +93,7 @@ impl LoopbackEndpoint {
 
     /// The port alone (for a program that takes `--port`).
     pub fn port(&self) -> u16 {
-        self.endpoint.rsplit(':').next().and_then(|p| p.parse().ok()).expect("we formatted it")
+        self.port
     }
 }
 
