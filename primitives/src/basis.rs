@@ -48,6 +48,41 @@ pub struct Band {
     pub sum: f64,
 }
 
+/// The cutoff bands along a non-increasing sequence of phases ([`Basis::schedule`]): at sample `k` the
+/// functions `lo[k] ..= hi[k]` are within the cutoff of the peak's exponent `min_exponent[k]`. Both `lo`
+/// and `hi` are non-decreasing, so function `i` is active exactly on the samples `k` with
+/// `lo[k] ≤ i ≤ hi[k]`, one contiguous run — which lets a caller evaluate the activations one function at a
+/// time over long runs of samples ([`crate::forcing`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct BandSchedule {
+    pub lo: Vec<usize>,
+    pub hi: Vec<usize>,
+    pub min_exponent: Vec<f64>,
+}
+
+impl BandSchedule {
+    /// For each function in turn, the run of samples `first..end` on which it is active (empty for a
+    /// function never within the cutoff).
+    pub fn runs(&self) -> impl Iterator<Item = (usize, std::ops::Range<usize>)> + '_ {
+        let n = self.lo.len();
+        let functions = self.hi.last().map_or(0, |&h| h + 1);
+        let (mut first, mut end) = (0, 0);
+        (0..functions).map(move |i| {
+            while first < n && self.hi[first] < i {
+                first += 1;
+            }
+            while end < n && self.lo[end] <= i {
+                end += 1;
+            }
+            (i, first..end.max(first))
+        })
+    }
+}
+
+/// Samples per vectorised block of activations in [`Basis::activations_along`] (a stack buffer; long
+/// enough that loop overheads vanish).
+const BLOCK: usize = 64;
+
 /// Centres `c_i` and widths `h_i` of the Gaussian basis functions of eq. 6.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Basis {
@@ -216,6 +251,33 @@ impl Basis {
         scratch: &mut [f64],
     ) -> (usize, usize, usize, f64) {
         let n = self.centres.len();
+        let (i, m) = self.peak(phase, hint);
+        // A window of ±`window` functions around the peak, widened until its edges are beyond the cutoff
+        // (by unimodality everything outside is then beyond it too); its exponents are computed in one
+        // branch-free, vectorisable loop.
+        let limit = m + ACTIVATION_CUTOFF;
+        let mut lo = i.saturating_sub(self.window);
+        let mut hi = (i + self.window).min(n - 1);
+        while lo > 0 && self.exponent(lo, phase) <= limit {
+            lo -= 1;
+        }
+        while hi + 1 < n && self.exponent(hi, phase) <= limit {
+            hi += 1;
+        }
+        // Exponents and activations of the window in one branch-free, vectorisable loop.
+        let (c, h) = (&self.centres[lo..=hi], &self.widths[lo..=hi]);
+        for ((s, &c), &h) in scratch[lo..=hi].iter_mut().zip(c).zip(h) {
+            let d = phase - c;
+            *s = crate::exp::exp_nonpositive(m - h * d * d);
+        }
+        (lo, i, hi, m)
+    }
+
+    /// The most active function at `phase` and its exponent `m` (unimodal exponents only): start at
+    /// `hint` (or bisect for the centres around `phase`) and descend to the minimum.
+    #[inline]
+    fn peak(&self, phase: f64, hint: Option<usize>) -> (usize, f64) {
+        let n = self.centres.len();
         // Below the last centre the last function is the most active (distances to all centres shrink
         // towards the end, see `is_unimodal`); starting there also avoids walking over the exponents'
         // rounding-level ties as x → 0.
@@ -245,25 +307,60 @@ impl Basis {
             i += 1;
             m = e;
         }
-        // A window of ±`window` functions around the peak, widened until its edges are beyond the cutoff
-        // (by unimodality everything outside is then beyond it too); its exponents are computed in one
-        // branch-free, vectorisable loop.
-        let limit = m + ACTIVATION_CUTOFF;
-        let mut lo = i.saturating_sub(self.window);
-        let mut hi = (i + self.window).min(n - 1);
-        while lo > 0 && self.exponent(lo, phase) <= limit {
-            lo -= 1;
+        (i, m)
+    }
+
+    /// The cutoff band (every function with `e_i ≤ m + `[`ACTIVATION_CUTOFF`]) at each of a non-increasing
+    /// sequence of phases in `[0, 1]` — the phases of a rollout or of a fit's samples — when both ends of
+    /// the band move monotonically along it, so that each function is active on one contiguous run of
+    /// samples ([`BandSchedule`]). `None` for other bases or sequences (non-unimodal bases, increasing or
+    /// out-of-range phases, bands whose first function moves back, as below the last centre where ever more
+    /// functions come within the cutoff); callers then evaluate sample by sample.
+    pub(crate) fn schedule(&self, phases: &[f64]) -> Option<BandSchedule> {
+        if !self.unimodal {
+            return None;
         }
-        while hi + 1 < n && self.exponent(hi, phase) <= limit {
-            hi += 1;
+        let n = self.centres.len();
+        let mut out = BandSchedule {
+            lo: Vec::with_capacity(phases.len()),
+            hi: Vec::with_capacity(phases.len()),
+            min_exponent: Vec::with_capacity(phases.len()),
+        };
+        let (mut lo, mut hi, mut previous) = (0, 0, 1.0);
+        let mut hint = None;
+        for &x in phases {
+            // In [0, 1] and not above the previous phase (NaN fails too).
+            if !(0.0..=previous).contains(&x) {
+                return None;
+            }
+            previous = x;
+            let (peak, m) = self.peak(x, hint);
+            hint = Some(peak);
+            let limit = m + ACTIVATION_CUTOFF;
+            // From the previous sample's band: a step or two at most per sample along a rollout.
+            let (lo_before, hi_before) = (lo, hi);
+            lo = lo.min(peak);
+            while lo > 0 && self.exponent(lo - 1, x) <= limit {
+                lo -= 1;
+            }
+            while self.exponent(lo, x) > limit {
+                lo += 1;
+            }
+            hi = hi.max(peak);
+            while hi + 1 < n && self.exponent(hi + 1, x) <= limit {
+                hi += 1;
+            }
+            while self.exponent(hi, x) > limit {
+                hi -= 1;
+            }
+            if !out.lo.is_empty() && (lo < lo_before || hi < hi_before) {
+                return None;
+            }
+            out.lo.push(lo);
+            out.hi.push(hi);
+            out.min_exponent.push(m);
         }
-        // Exponents and activations of the window in one branch-free, vectorisable loop.
-        let (c, h) = (&self.centres[lo..=hi], &self.widths[lo..=hi]);
-        for ((s, &c), &h) in scratch[lo..=hi].iter_mut().zip(c).zip(h) {
-            let d = phase - c;
-            *s = crate::exp::exp_nonpositive(m - h * d * d);
-        }
-        (lo, i, hi, m)
+        Some(out)
     }
 
     /// Band for arbitrary bases: all exponents (written into `scratch`), their minimum, first and last within
@@ -287,6 +384,34 @@ impl Basis {
         let lo = scratch.iter().position(|&e| e <= limit).unwrap_or(0);
         let hi = scratch.iter().rposition(|&e| e <= limit).unwrap_or(scratch.len() - 1);
         (lo, peak, hi, m)
+    }
+
+    /// The activations `exp(m_k − e_i(x_k))` of a [`BandSchedule`] of `phases`, one function at a time:
+    /// `visit(i, k0, a)` receives function `i`'s activations at the samples `k0 .. k0 + a.len()`, in
+    /// blocks of its run, functions in increasing order. Each block is one vectorised loop of
+    /// exponentials (the per-sample evaluation searches the peak and sizes a window at every sample).
+    pub(crate) fn activations_along(
+        &self,
+        phases: &[f64],
+        schedule: &BandSchedule,
+        mut visit: impl FnMut(usize, usize, &[f64]),
+    ) {
+        let mut block = [0.0; BLOCK];
+        for (i, run) in schedule.runs() {
+            let (c, h) = (self.centres[i], self.widths[i]);
+            let mut k = run.start;
+            while k < run.end {
+                let len = (run.end - k).min(BLOCK);
+                let a = &mut block[..len];
+                let (x, m) = (&phases[k..k + len], &schedule.min_exponent[k..k + len]);
+                for ((a, &x), &m) in a.iter_mut().zip(x).zip(m) {
+                    let d = x - c;
+                    *a = crate::exp::exp_nonpositive(m - h * d * d);
+                }
+                visit(i, k, a);
+                k += len;
+            }
+        }
     }
 
     /// Normalised activations `ψ_i(x) / Σ_j ψ_j(x)` of eq. 5 for all `i` (allocates; for inspection).

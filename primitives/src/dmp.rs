@@ -376,6 +376,11 @@ impl Dmp {
         band.peak
     }
 
+    /// The weights as rows of `stride` values per basis function (zeros beyond `dof`), and `stride`.
+    pub(crate) fn padded_weights(&self) -> (&[f64], usize) {
+        (&self.padded, self.stride)
+    }
+
     /// `out = scale · Σ_a activations[a] · w_{lo + a}` in fixed-size chunks of DoF (vectorisable).
     #[inline]
     pub(crate) fn combine(&self, lo: usize, activations: &[f64], scale: f64, out: &mut [f64]) {
@@ -431,64 +436,98 @@ impl Dmp {
 
     /// RK4 over pairs of samples `k → k+2` with the forcing at `k+1` as midpoint (see [`Dmp::rollout`]).
     ///
-    /// Every step has the same length `2 dt`, so it is applied as its affine map ([`Propagator`]); the
-    /// phases come from one vectorised pass over the grid (the same closed form as the runner).
+    /// Computed column by column, in the layout of the result: the forcing term at every sample first
+    /// ([`crate::forcing`], one basis function at a time), then for each DoF its chain of paired steps —
+    /// every step has the same length `2 dt`, so each is the affine map of [`Propagator`] — writing
+    /// position, velocity and acceleration of both samples of the step straight into that DoF's columns.
+    /// The DoF are independent (eq. 10 couples them only through the shared phase), so this is the same
+    /// arithmetic as stepping all DoF together, without staging rows and transposing them (fifth pass,
+    /// docs/BENCHMARKS.md).
     fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
-        let n = steps + 1;
+        let (n, dof) = (steps + 1, self.dof);
         let t_scaled = time_scale * self.duration;
         let system = System::new(self.alpha_z, self.beta_z, t_scaled);
         let h = 2.0 * dt;
         let propagator = Propagator::new(&system, h, true);
         let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
-        let mut state = crate::runner::Transform::new(self, time_scale);
-        let mut out = RolloutWriter::new(n, self.dof);
-        // Padded like the state (see `Transform`), so every per-DoF loop runs in fixed-size chunks.
-        let stride = self.stride;
-        let (mut f1, mut f2) = (vec![0.0; stride], vec![0.0; stride]);
-        let (mut y0, mut v0) = (vec![0.0; stride], vec![0.0; stride]);
-        let (mut ym, mut ydm, mut yddm) = (vec![0.0; stride], vec![0.0; stride], vec![0.0; stride]);
-        let (mut vm, mut yd_unused) = (vec![0.0; stride], vec![0.0; stride]);
-        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
-        propagator.goal_terms(&state.goal, &mut gy, &mut gv);
-        let mut scratch = vec![0.0; self.basis.len()];
-        let mut hint = None;
-        let st = &mut state;
-        out.push_raw(0.0, phases[0], &st.y, &st.yd, &st.ydd);
-        let inv_t = 1.0 / t_scaled;
-        // 1.5 / h once: a division per DoF and pair (8 × 500 `divsd`, ≈ 4 % of the rollout's time on this
-        // machine) became a multiplication (the results move by an ulp).
-        let slope = 1.5 / h;
-        let mut k = 0;
-        while k + 2 <= steps {
-            let (x1, x2) = (phases[k + 1], phases[k + 2]);
-            hint = Some(self.forcing_term_near(x1, hint, &mut scratch, &mut f1));
-            hint = Some(self.forcing_term_near(x2, hint, &mut scratch, &mut f2));
-            y0.copy_from_slice(&st.y);
-            v0.copy_from_slice(&st.v);
-            propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &f1, &f2);
-            for j in 0..stride {
-                // Cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T.
-                let (p0, p1) = (y0[j], st.y[j]);
-                let (m0, m1) = (v0[j] * inv_t, st.v[j] * inv_t);
-                ym[j] = 0.5 * (p0 + p1) + h / 8.0 * (m0 - m1);
-                ydm[j] = slope * (p1 - p0) - 0.25 * (m0 + m1);
-                // The acceleration at the middle follows from eq. 10 with the interpolated state (v = T ẏ).
-                vm[j] = ydm[j] * t_scaled;
+        let forcing = crate::forcing::forcing_along(self, &phases);
+        let (mut positions, mut velocities, mut accelerations) =
+            (vec![0.0; n * dof], vec![0.0; n * dof], vec![0.0; n * dof]);
+        let inv_t = system.inv_duration();
+        // 1.5 / h and h / 8 once: a division per DoF and pair (≈ 4 % of the rollout's time on this machine,
+        // third pass) became a multiplication (the results move by an ulp).
+        let (slope, eighth) = (1.5 / h, h / 8.0);
+        let pairs = steps / 2;
+        // The chains of steps first, all DoF side by side: each DoF's chain is 3 dependent operations per
+        // pair and nothing else, so interleaving the DoF hides that latency (one DoF at a time, with the
+        // outputs in the same loop, the rollout took 96-98 instead of 86-89 µs, fastest of 400: fifth
+        // pass). v is kept at the even samples of the velocity columns for the output pass below.
+        // v = κ τ ẏ and ẏ(0) = start_velocity / κ, so v(0) = τ · start_velocity for every κ.
+        let mut ends: Vec<(f64, f64)> =
+            (0..dof).map(|j| (self.start[j], self.start_velocity[j] * self.duration)).collect();
+        let goal_terms: Vec<(f64, f64)> = self.goal.iter().map(|&g| propagator.goal_term(g)).collect();
+        for (j, &(y, v)) in ends.iter().enumerate() {
+            (positions[j * n], velocities[j * n]) = (y, v);
+        }
+        for p in 0..pairs {
+            let k = 2 * p;
+            for (j, (state, &(gy, gv))) in ends.iter_mut().zip(&goal_terms).enumerate() {
+                let c = j * n + k;
+                let (f0, fm, f1) = (forcing[c], forcing[c + 1], forcing[c + 2]);
+                *state = propagator.step_one(state.0, state.1, gy, gv, f0, fm, f1);
+                (positions[c + 2], velocities[c + 2]) = *state;
             }
-            system.outputs(&ym, &vm, &st.goal, &f1, &mut yd_unused, &mut yddm);
-            out.push_raw((k + 1) as f64 * dt, x1, &ym, &ydm, &yddm);
-            std::mem::swap(&mut st.f_now, &mut f2);
-            st.update_outputs();
-            out.push_raw((k + 2) as f64 * dt, x2, &st.y, &st.yd, &st.ydd);
-            k += 2;
         }
-        if k < steps {
-            let (xm, x1) =
-                (self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale), phases[k + 1]);
-            st.advance(self, Integrator::Rk4, xm, x1, dt);
-            out.push_raw((k + 1) as f64 * dt, x1, &st.y, &st.yd, &st.ydd);
+        // Then the outputs, DoF by DoF and every pair independent of the others: at the middle sample
+        // the cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T and the acceleration from eq. 10 with
+        // the interpolated state (v = T ẏ); at the even samples ẏ = v / T and eq. 10.
+        for j in 0..dof {
+            let column = j * n..(j + 1) * n;
+            let (f, y_out, yd_out, ydd_out) = (
+                &forcing[column.clone()],
+                &mut positions[column.clone()],
+                &mut velocities[column.clone()],
+                &mut accelerations[column],
+            );
+            let g = self.goal[j];
+            ydd_out[0] = system.acceleration(y_out[0], yd_out[0], g, f[0]);
+            yd_out[0] *= inv_t;
+            for p in 0..pairs {
+                let k = 2 * p;
+                let (y0, y1, v1) = (y_out[k], y_out[k + 2], yd_out[k + 2]);
+                // yd_out[k] already holds ẏ (converted by the previous pair or above).
+                let (m0, m1) = (yd_out[k], v1 * inv_t);
+                let ym = 0.5 * (y0 + y1) + eighth * (m0 - m1);
+                let ydm = slope * (y1 - y0) - 0.25 * (m0 + m1);
+                y_out[k + 1] = ym;
+                yd_out[k + 1] = ydm;
+                ydd_out[k + 1] = system.acceleration(ym, ydm * t_scaled, g, f[k + 1]);
+                yd_out[k + 2] = m1;
+                ydd_out[k + 2] = system.acceleration(y1, v1, g, f[k + 2]);
+            }
         }
-        out.finish()
+        if steps % 2 == 1 {
+            // The last sample by one RK4 step of dt, as a runner would take it.
+            let k = steps - 1;
+            let mut st = crate::runner::Transform::new(self, time_scale);
+            for (j, &(y, v)) in ends.iter().enumerate() {
+                (st.y[j], st.v[j], st.f_now[j]) = (y, v, forcing[j * n + k]);
+            }
+            let xm = self.phase.at_time((k as f64 + 0.5) * dt, self.duration, time_scale);
+            st.advance(self, Integrator::Rk4, xm, phases[k + 1], dt);
+            for j in 0..dof {
+                positions[j * n + k + 1] = st.y[j];
+                velocities[j * n + k + 1] = st.yd[j];
+                accelerations[j * n + k + 1] = st.ydd[j];
+            }
+        }
+        Rollout {
+            times: (0..n).map(|k| k as f64 * dt).collect(),
+            phases,
+            positions: DMatrix::from_vec(n, dof, positions),
+            velocities: DMatrix::from_vec(n, dof, velocities),
+            accelerations: DMatrix::from_vec(n, dof, accelerations),
+        }
     }
 
     /// Steps of `dt` of `integrator` from 0 to `steps · dt` (the body of [`Dmp::rollout_with`]): what a
@@ -506,6 +545,8 @@ impl Dmp {
         let mut st = crate::runner::Transform::new(self, time_scale);
         let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
         propagator.goal_terms(&st.goal, &mut gy, &mut gv);
+        // Sample by sample, as the runner evaluates it (the same window of basis functions, so the
+        // samples equal a runner's to rounding; [`crate::forcing`]'s cutoff band would differ by ≈ 1e−9).
         let (mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride]);
         let mut scratch = vec![0.0; self.basis.len()];
         let mut hint = None;

@@ -8,7 +8,8 @@
 /// in two parts; the high part has 21 trailing zero bits, so `k · LN2_HI` is exact), then
 /// `exp(x) = 2^k · (1 + r + r² q(r))` with `q` a degree-9 Chebyshev fit of `(e^r − 1 − r)/r²` on
 /// `|r| ≤ ln2/2` (`mpmath.chebyfit` at 50 digits; with the coefficients rounded to f64 the polynomial's
-/// relative error is 1.6e−17, far below rounding). `2^k` is added to the exponent field as an integer.
+/// relative error is 1.6e−17, far below rounding), evaluated by Estrin's scheme. `2^k` is added to the
+/// exponent field as an integer.
 ///
 /// There is no table lookup (the previous version used a 64-entry `2^{j/64}` table with a degree-5
 /// polynomial): every operation is a plain f64 or u64 lane operation, so a loop of these exponentials
@@ -38,11 +39,16 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     let t = x * std::f64::consts::LOG2_E + SHIFT;
     let k = t - SHIFT;
     let r = (x - k * LN2_HI) - k * LN2_LO;
-    let mut q = Q[0];
-    for c in &Q[1..] {
-        q = q * r + c;
-    }
-    let p = 1.0 + (r + r * r * q);
+    // Estrin's scheme: the same polynomial as Horner's rule, but 5 dependent multiply-adds deep instead
+    // of 9, so consecutive exponentials of a vectorised loop overlap (fifth pass: the basis activations of
+    // a rollout waited on Horner's chain).
+    let r2 = r * r;
+    let r4 = r2 * r2;
+    let c = |i: usize| Q[9 - i];
+    let (p01, p23, p45, p67, p89) =
+        (c(0) + c(1) * r, c(2) + c(3) * r, c(4) + c(5) * r, c(6) + c(7) * r, c(8) + c(9) * r);
+    let q = (p01 + p23 * r2) + (p45 + p67 * r2) * r4 + p89 * (r4 * r4);
+    let p = 1.0 + (r + r2 * q);
     // The low bits of t hold k (two's complement, k ∈ [−1010, 0]); p ∈ [0.70, 1.42], so adding k to its
     // exponent field stays in the normal range.
     let k_bits = t.to_bits().wrapping_sub(SHIFT.to_bits());

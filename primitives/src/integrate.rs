@@ -59,6 +59,18 @@ impl System {
         Self { alpha_z, stiffness: alpha_z * beta_z, scaled_duration, inv_duration: 1.0 / scaled_duration }
     }
 
+    /// Physical acceleration `ÿ = v̇ / T` at one DoF's state (what [`System::outputs`] computes per lane).
+    #[inline(always)]
+    pub fn acceleration(&self, y: f64, v: f64, g: f64, f: f64) -> f64 {
+        self.v_dot(y, v, g, f) * self.inv_duration
+    }
+
+    /// `1 / T`.
+    #[inline(always)]
+    pub fn inv_duration(&self) -> f64 {
+        self.inv_duration
+    }
+
     /// `T v̇ = α_z (β_z (g − y) − v) + f` (eq. 10), returned as `v̇`.
     #[inline(always)]
     fn v_dot(&self, y: f64, v: f64, g: f64, f: f64) -> f64 {
@@ -214,6 +226,25 @@ pub(crate) struct Propagator {
 }
 
 impl Propagator {
+    /// One step of one DoF: `(y, v) → (y', v')` with goal terms `(gy, gv)` and forcing `f0, fm, f1` (the
+    /// same association of terms as [`Propagator::step`], hence the same results).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn step_one(&self, y: f64, v: f64, gy: f64, gv: f64, f0: f64, fm: f64, f1: f64) -> (f64, f64) {
+        let [ayy, ayv, avy, avv] = self.a;
+        let [by0, bym, by1, bv0, bvm, bv1] = self.b;
+        (
+            ayy * y + ayv * v + (gy + by0 * f0 + bym * fm + by1 * f1),
+            avy * y + avv * v + (gv + bv0 * f0 + bvm * fm + bv1 * f1),
+        )
+    }
+
+    /// The goal's terms `(c_y g, c_v g)` of one DoF.
+    #[inline(always)]
+    pub fn goal_term(&self, g: f64) -> (f64, f64) {
+        (self.c[0] * g, self.c[1] * g)
+    }
+
     /// The map of `system`'s RK4 step (Euler when `rk4` is false) of length `dt`.
     pub fn new(system: &System, dt: f64, rk4: bool) -> Self {
         let step = |y: f64, v: f64, g: f64, f0: f64, fm: f64, f1: f64| {

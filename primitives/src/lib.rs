@@ -9,6 +9,7 @@
 //! |---|---|---|
 //! | [`phase`] | canonical system, closed form `x(t) = exp(−α_x t/(κ τ))` | eqs. 7, 12 |
 //! | [`basis`] | Gaussian basis in phase, underflow-safe normalisation | eqs. 5-6 |
+//! | `forcing` | the forcing term along a rollout's phases, one basis function at a time | eq. 5 |
 //! | [`derivative`] | three-point derivatives on non-uniform grids | (for eq. 8) |
 //! | [`regression`] | locally weighted regression and ridge least squares | eq. 8 |
 //! | [`dmp`] | the multi-DoF DMP, fitting, rollouts, serde | eqs. 3-8, 10-11 |
@@ -48,6 +49,7 @@ pub mod derivative;
 pub mod dmp;
 pub mod error;
 mod exp;
+mod forcing;
 pub mod integrate;
 pub mod phase;
 pub mod regression;

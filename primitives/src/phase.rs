@@ -31,37 +31,21 @@ impl Phase {
         crate::exp::exp(-self.alpha_x * time / (time_scale * duration))
     }
 
-    /// [`Phase::at_time`] at `t_k = (k + offset) · dt` for `k = 0 … n−1`, all in one vectorisable pass
-    /// (the same arithmetic per element: `exp(−α_x t_k / (κ τ_dmp))`).
+    /// [`Phase::at_time`] at `t_k = (k + offset) · dt` for `k = 0 … n−1` (the same arithmetic per
+    /// element: `exp(−α_x t_k / (κ τ_dmp))`): the exponents in one pass, then the exponentials in a
+    /// vectorised one (building both in one `collect` left the exponential scalar: ≈ 11 µs of a 1000-step
+    /// rollout's ≈ 110, fifth pass).
     pub(crate) fn at_grid(&self, dt: f64, offset: f64, n: usize, duration: f64, time_scale: f64) -> Vec<f64> {
         let (alpha, scaled) = (self.alpha_x, time_scale * duration);
-        let arg = |k: usize| -alpha * ((k as f64 + offset) * dt) / scaled;
-        let mut out: Vec<f64> = (0..n).map(|k| crate::exp::exp_nonpositive(arg(k))).collect();
-        // `exp` takes libm below −700 (beyond 350 κτ with the default α_x); rare, so fixed up afterwards
-        // rather than branching in the loop.
-        for (k, x) in out.iter_mut().enumerate() {
-            let a = arg(k);
-            if !(-700.0..=0.0).contains(&a) {
-                *x = a.exp();
-            }
-        }
-        out
+        let out: Vec<f64> = (0..n).map(|k| -alpha * ((k as f64 + offset) * dt) / scaled).collect();
+        exponentials(out)
     }
 
-    /// [`Phase::at_time`] at every one of `times` in one vectorisable pass (the same arithmetic per
-    /// element; used for a fit's sample phases).
+    /// [`Phase::at_time`] at every one of `times` (the same arithmetic per element; used for a fit's sample
+    /// phases), vectorised like [`Phase::at_grid`].
     pub(crate) fn at_times(&self, times: &[f64], duration: f64, time_scale: f64) -> Vec<f64> {
         let (alpha, scaled) = (self.alpha_x, time_scale * duration);
-        let mut out: Vec<f64> =
-            times.iter().map(|&t| crate::exp::exp_nonpositive(-alpha * t / scaled)).collect();
-        // Outside [−700, 0] `exp` takes libm (see `at_grid`).
-        for (x, &t) in out.iter_mut().zip(times) {
-            let a = -alpha * t / scaled;
-            if !(-700.0..=0.0).contains(&a) {
-                *x = a.exp();
-            }
-        }
-        out
+        exponentials(times.iter().map(|&t| -alpha * t / scaled).collect())
     }
 
     /// Inverse of [`Phase::at_time`]: the time at which the phase reaches `phase` (∈ (0, 1]).
@@ -80,6 +64,18 @@ impl Phase {
     pub fn final_phase(&self) -> f64 {
         crate::exp::exp(-self.alpha_x)
     }
+}
+
+/// `exp` of every exponent, in place: one vectorised loop of [`crate::exp::exp_nonpositive`] when all lie
+/// in `[−700, 0]` (every phase up to 350 κτ with the default α_x), else [`crate::exp::exp`] per element
+/// (libm outside that range).
+fn exponentials(mut exponents: Vec<f64>) -> Vec<f64> {
+    if exponents.iter().all(|a| (-700.0..=0.0).contains(a)) {
+        exponents.iter_mut().for_each(|a| *a = crate::exp::exp_nonpositive(*a));
+    } else {
+        exponents.iter_mut().for_each(|a| *a = crate::exp::exp(*a));
+    }
+    exponents
 }
 
 impl Default for Phase {

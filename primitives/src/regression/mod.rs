@@ -58,10 +58,84 @@ pub(crate) struct Design {
     pub sum_and_min: Vec<(f64, f64)>,
     /// Per sample phase `x_k`.
     pub phases: Vec<f64>,
+    /// `Φ` by columns when the rows came from a schedule (built there at little cost; else built from the
+    /// rows when the ridge fit asks, [`Design::columns`]).
+    columns: Option<Columns>,
 }
 
 impl Design {
+    /// The rows at `phases`: from a [`crate::basis::BandSchedule`] (one function at a time, every fit's
+    /// non-increasing sample phases) when the basis and phases allow it, else sample by sample. Both keep
+    /// exactly the cutoff band of each sample.
     pub fn new(basis: &Basis, phases: &[f64]) -> Self {
+        match basis.schedule(phases) {
+            Some(schedule) => Self::from_schedule(basis, phases, schedule),
+            None => Self::by_sample(basis, phases),
+        }
+    }
+
+    /// Rows filled function by function ([`Basis::activations_along`]), then normalised per row, with
+    /// `Φ` by columns for the ridge fit built in the same pass (docs/BENCHMARKS.md, fifth pass).
+    fn from_schedule(basis: &Basis, phases: &[f64], schedule: crate::basis::BandSchedule) -> Self {
+        let n = phases.len();
+        let mut offset = Vec::with_capacity(n + 1);
+        offset.push(0);
+        for (lo, hi) in schedule.lo.iter().zip(&schedule.hi) {
+            offset.push(offset[offset.len() - 1] + hi - lo + 1);
+        }
+        let mut values = vec![0.0; offset[n]];
+        let mut sums = vec![0.0; n];
+        // `Φ` by columns at the same time: function i's run is contiguous, so its activations append.
+        let n_basis = basis.len();
+        let (mut start, mut column_offset) = (vec![0; n_basis], Vec::with_capacity(n_basis + 1));
+        let mut column_values = Vec::with_capacity(offset[n]);
+        column_offset.push(0);
+        let mut next = 0;
+        basis.activations_along(phases, &schedule, |i, k0, a| {
+            for (k, &a) in (k0..).zip(a) {
+                values[offset[k] + i - schedule.lo[k]] = a;
+                sums[k] += a;
+            }
+            // Functions never active (and so not visited) get an empty run.
+            while next <= i {
+                start[next] = k0;
+                column_offset.push(column_values.len());
+                next += 1;
+            }
+            column_values.extend_from_slice(a);
+            *column_offset.last_mut().expect("offset") = column_values.len();
+        });
+        while next < n_basis {
+            column_offset.push(column_values.len());
+            next += 1;
+        }
+        for (k, &sum) in sums.iter().enumerate() {
+            let inv = 1.0 / sum;
+            values[offset[k]..offset[k + 1]].iter_mut().for_each(|v| *v *= inv);
+        }
+        // Column entries are x_k ψ_i / Σψ (the model's design, see the module doc).
+        let scale: Vec<f64> = sums.iter().zip(phases).map(|(&sum, &x)| x / sum).collect();
+        for (i, &s) in start.iter().enumerate() {
+            let column = &mut column_values[column_offset[i]..column_offset[i + 1]];
+            for (v, &scale) in column.iter_mut().zip(&scale[s..]) {
+                *v *= scale;
+            }
+        }
+        let sum_and_min = sums.into_iter().zip(schedule.min_exponent).collect();
+        let columns = Columns { start, offset: column_offset, values: column_values };
+        Self { lo: schedule.lo, offset, values, sum_and_min, phases: phases.to_vec(), columns: Some(columns) }
+    }
+
+    /// `Φ` by columns ([`Columns`]): the one built with the rows, or one built from them now.
+    pub fn columns(&self, n_basis: usize) -> std::borrow::Cow<'_, Columns> {
+        match &self.columns {
+            Some(c) => std::borrow::Cow::Borrowed(c),
+            None => std::borrow::Cow::Owned(Columns::from_rows(n_basis, self)),
+        }
+    }
+
+    /// Rows sample by sample from the evaluated window ([`Basis::activate_near`]), trimmed to the cutoff.
+    fn by_sample(basis: &Basis, phases: &[f64]) -> Self {
         let n = phases.len();
         let mut scratch = vec![0.0; basis.len()];
         let mut lo = Vec::with_capacity(n);
@@ -91,7 +165,7 @@ impl Design {
             offset.push(values.len());
             sum_and_min.push((band.sum, band.min_exponent));
         }
-        Self { lo, offset, values, sum_and_min, phases: phases.to_vec() }
+        Self { lo, offset, values, sum_and_min, phases: phases.to_vec(), columns: None }
     }
 
     /// `Σψ` at sample `k` (raw sum of eq. 5's denominator, possibly 0 after underflow).
@@ -105,6 +179,93 @@ impl Design {
     #[inline]
     pub fn row(&self, k: usize) -> (usize, &[f64]) {
         (self.lo[k], &self.values[self.offset[k]..self.offset[k + 1]])
+    }
+}
+
+#[derive(Clone)]
+/// `Φ` by columns: for basis function `a`, the samples `start[a] .. start[a] + len` and their entries
+/// (zero where a sample inside the run does not activate `a`).
+pub(crate) struct Columns {
+    start: Vec<usize>,
+    offset: Vec<usize>,
+    values: Vec<f64>,
+}
+
+impl Columns {
+    /// From the design's rows (any bands; zeros fill a run where a sample skips the function).
+    fn from_rows(n_basis: usize, design: &Design) -> Self {
+        let n = design.phases.len();
+        let mut first = vec![usize::MAX; n_basis];
+        let mut last = vec![0usize; n_basis];
+        let ends = |k: usize| (design.lo[k], design.lo[k] + (design.offset[k + 1] - design.offset[k]));
+        let monotone = (1..n).all(|k| {
+            let ((a0, b0), (a1, b1)) = (ends(k - 1), ends(k));
+            a1 >= a0 && b1 >= b0
+        });
+        if monotone {
+            // Bands moving up with the sample index (every fit: the phase decreases, the band follows it):
+            // function i is active from the first sample whose band reaches it to the last whose band
+            // starts at or below it, without gaps. Two sweeps over the samples instead of a min/max per
+            // band entry (≈ 10 k), which cost ≈ 150 k instructions per fit.
+            let mut i = 0;
+            for k in 0..n {
+                let (lo, end) = ends(k);
+                while i < end {
+                    if i >= lo {
+                        first[i] = k;
+                    }
+                    i += 1;
+                }
+            }
+            let mut i = n_basis;
+            for k in (0..n).rev() {
+                let (lo, _) = ends(k);
+                while i > lo {
+                    i -= 1;
+                    if first[i] != usize::MAX {
+                        last[i] = k;
+                    }
+                }
+            }
+        } else {
+            for k in 0..n {
+                let (lo, row) = design.row(k);
+                let band = lo..lo + row.len();
+                for f in &mut first[band.clone()] {
+                    *f = (*f).min(k);
+                }
+                // Samples come in order, so the latest one to activate a function is its last.
+                last[band].fill(k);
+            }
+        }
+        let mut offset = Vec::with_capacity(n_basis + 1);
+        offset.push(0);
+        for i in 0..n_basis {
+            let len = if first[i] == usize::MAX { 0 } else { last[i] + 1 - first[i] };
+            offset.push(offset[i] + len);
+            if first[i] == usize::MAX {
+                first[i] = 0;
+            }
+        }
+        // Scattered sample by sample: entry (k, i) lives at `offset[i] + k − first[i]`, with the per-column
+        // base `offset[i] − first[i]` computed once (k ≥ first[i] for every active i, so the index never
+        // wraps). The zeroed storage (≈ 10 k entries) provides the zeros inside a run where a sample does
+        // not activate the function.
+        let base: Vec<usize> = (0..n_basis).map(|i| offset[i].wrapping_sub(first[i])).collect();
+        let mut values = vec![0.0; offset[n_basis]];
+        for k in 0..n {
+            let (lo, row) = design.row(k);
+            let x = design.phases[k];
+            for (&b, &r) in base[lo..lo + row.len()].iter().zip(row) {
+                values[b.wrapping_add(k)] = r * x;
+            }
+        }
+        Self { start: first, offset, values }
+    }
+
+    #[inline]
+    pub fn get(&self, a: usize) -> (usize, &[f64]) {
+        (self.start[a], &self.values[self.offset[a]..self.offset[a + 1]])
     }
 }
 

@@ -74,7 +74,7 @@ struct BandedNormal<const W: usize> {
 }
 
 /// Builds `ΦᵀΦ` (upper band) and `Φᵀ F` from the columns of `Φ`: every entry is one dot product of two
-/// column segments over the samples where both functions are active (see [`Columns`]).
+/// column segments over the samples where both functions are active (see [`super::Columns`]).
 ///
 /// Why by columns (fourth pass): the former per-sample outer products did `W` (= 12) Gram updates per
 /// active function, but on average only `(L + 1)/2 ≈ 5` of them are non-zero (`L ≈ 9` active functions per
@@ -89,7 +89,7 @@ fn accumulate_banded<const W: usize>(
     dof: usize,
 ) -> BandedNormal<W> {
     let n = design.phases.len();
-    let columns = Columns::new(n_basis, design);
+    let columns = design.columns(n_basis);
     let mut gram = vec![0.0; (n_basis + W) * W];
     let mut rhs = vec![0.0; n_basis * LANES];
     for (a, (g, r)) in gram.chunks_exact_mut(W).zip(rhs.chunks_exact_mut(LANES)).take(n_basis).enumerate() {
@@ -211,7 +211,7 @@ fn accumulate_columns(
     dof: usize,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = design.phases.len();
-    let columns = Columns::new(n_basis, design);
+    let columns = design.columns(n_basis);
     let mut g = DMatrix::<f64>::zeros(n_basis, n_basis);
     for a in 0..n_basis {
         let (sa, ca) = columns.get(a);
@@ -234,91 +234,6 @@ fn accumulate_columns(
         }
     }
     (g, b)
-}
-
-/// `Φ` by columns: for basis function `a`, the samples `start[a] .. start[a] + len` and their entries
-/// (zero where a sample inside the run does not activate `a`).
-struct Columns {
-    start: Vec<usize>,
-    offset: Vec<usize>,
-    values: Vec<f64>,
-}
-
-impl Columns {
-    fn new(n_basis: usize, design: &Design) -> Self {
-        let n = design.phases.len();
-        let mut first = vec![usize::MAX; n_basis];
-        let mut last = vec![0usize; n_basis];
-        let ends = |k: usize| (design.lo[k], design.lo[k] + (design.offset[k + 1] - design.offset[k]));
-        let monotone = (1..n).all(|k| {
-            let ((a0, b0), (a1, b1)) = (ends(k - 1), ends(k));
-            a1 >= a0 && b1 >= b0
-        });
-        if monotone {
-            // Bands moving up with the sample index (every fit: the phase decreases, the band follows it):
-            // function i is active from the first sample whose band reaches it to the last whose band
-            // starts at or below it, without gaps. Two sweeps over the samples instead of a min/max per
-            // band entry (≈ 10 k), which cost ≈ 150 k instructions per fit.
-            let mut i = 0;
-            for k in 0..n {
-                let (lo, end) = ends(k);
-                while i < end {
-                    if i >= lo {
-                        first[i] = k;
-                    }
-                    i += 1;
-                }
-            }
-            let mut i = n_basis;
-            for k in (0..n).rev() {
-                let (lo, _) = ends(k);
-                while i > lo {
-                    i -= 1;
-                    if first[i] != usize::MAX {
-                        last[i] = k;
-                    }
-                }
-            }
-        } else {
-            for k in 0..n {
-                let (lo, row) = design.row(k);
-                let band = lo..lo + row.len();
-                for f in &mut first[band.clone()] {
-                    *f = (*f).min(k);
-                }
-                // Samples come in order, so the latest one to activate a function is its last.
-                last[band].fill(k);
-            }
-        }
-        let mut offset = Vec::with_capacity(n_basis + 1);
-        offset.push(0);
-        for i in 0..n_basis {
-            let len = if first[i] == usize::MAX { 0 } else { last[i] + 1 - first[i] };
-            offset.push(offset[i] + len);
-            if first[i] == usize::MAX {
-                first[i] = 0;
-            }
-        }
-        // Scattered sample by sample: entry (k, i) lives at `offset[i] + k − first[i]`, with the per-column
-        // base `offset[i] − first[i]` computed once (k ≥ first[i] for every active i, so the index never
-        // wraps). The zeroed storage (≈ 10 k entries) provides the zeros inside a run where a sample does
-        // not activate the function.
-        let base: Vec<usize> = (0..n_basis).map(|i| offset[i].wrapping_sub(first[i])).collect();
-        let mut values = vec![0.0; offset[n_basis]];
-        for k in 0..n {
-            let (lo, row) = design.row(k);
-            let x = design.phases[k];
-            for (&b, &r) in base[lo..lo + row.len()].iter().zip(row) {
-                values[b.wrapping_add(k)] = r * x;
-            }
-        }
-        Self { start: first, offset, values }
-    }
-
-    #[inline]
-    fn get(&self, a: usize) -> (usize, &[f64]) {
-        (self.start[a], &self.values[self.offset[a]..self.offset[a + 1]])
-    }
 }
 
 /// Dot product with eight independent accumulators (vectorisable; the summation order is fixed, so results
