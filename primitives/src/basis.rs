@@ -275,7 +275,7 @@ impl Basis {
 
     /// The most active function at `phase` and its exponent `m` (unimodal exponents only): start at
     /// `hint` (or bisect for the centres around `phase`) and descend to the minimum.
-    #[inline]
+    #[inline(always)]
     fn peak(&self, phase: f64, hint: Option<usize>) -> (usize, f64) {
         let n = self.centres.len();
         // Below the last centre the last function is the most active (distances to all centres shrink
@@ -320,15 +320,13 @@ impl Basis {
         if !self.unimodal {
             return None;
         }
-        let n = self.centres.len();
-        let mut out = BandSchedule {
-            lo: Vec::with_capacity(phases.len()),
-            hi: Vec::with_capacity(phases.len()),
-            min_exponent: Vec::with_capacity(phases.len()),
-        };
+        let (n, len) = (self.centres.len(), phases.len());
+        // Written by index into sized vectors (three `push`es per sample were ≈ 15 % of this loop).
+        let mut out = BandSchedule { lo: vec![0; len], hi: vec![0; len], min_exponent: vec![0.0; len] };
         let (mut lo, mut hi, mut previous) = (0, 0, 1.0);
         let mut hint = None;
-        for &x in phases {
+        let rows = out.lo.iter_mut().zip(out.hi.iter_mut()).zip(out.min_exponent.iter_mut());
+        for (&x, ((lo_k, hi_k), m_k)) in phases.iter().zip(rows) {
             // In [0, 1] and not above the previous phase (NaN fails too).
             if !(0.0..=previous).contains(&x) {
                 return None;
@@ -337,7 +335,8 @@ impl Basis {
             let (peak, m) = self.peak(x, hint);
             hint = Some(peak);
             let limit = m + ACTIVATION_CUTOFF;
-            // From the previous sample's band: a step or two at most per sample along a rollout.
+            // From the previous sample's band: a step or two at most per sample along a rollout. The band
+            // may only move up (see `BandSchedule`); a sample that needs it lower ends the schedule.
             let (lo_before, hi_before) = (lo, hi);
             lo = lo.min(peak);
             while lo > 0 && self.exponent(lo - 1, x) <= limit {
@@ -353,12 +352,10 @@ impl Basis {
             while self.exponent(hi, x) > limit {
                 hi -= 1;
             }
-            if !out.lo.is_empty() && (lo < lo_before || hi < hi_before) {
+            if lo < lo_before || hi < hi_before {
                 return None;
             }
-            out.lo.push(lo);
-            out.hi.push(hi);
-            out.min_exponent.push(m);
+            (*lo_k, *hi_k, *m_k) = (lo, hi, m);
         }
         Some(out)
     }

@@ -387,16 +387,28 @@ impl Dmp {
         let stride = self.stride;
         let rows = &self.padded[lo * stride..(lo + activations.len()) * stride];
         if stride == LANES {
-            // Up to LANES DoF (the common case): one fixed-size accumulator, rows of known length.
-            let mut acc = [0.0f64; LANES];
-            for (w, &a) in rows.chunks_exact(LANES).zip(activations) {
-                let w: &[f64; LANES] = w.try_into().expect("padded weight row");
+            // Up to LANES DoF (the common case): fixed-size accumulators, rows of known length. Two of
+            // them, for even and odd functions: with one, each lane's sum was a chain of ≈ 9 dependent
+            // additions per sample and the fit report's forcing sums waited on it (fifth pass).
+            let row = |w: &[f64]| -> [f64; LANES] { w.try_into().expect("padded weight row") };
+            let (mut even, mut odd) = ([0.0f64; LANES], [0.0f64; LANES]);
+            let (pairs, rest) = (rows.chunks_exact(2 * LANES), activations.chunks_exact(2));
+            let tail = rest.remainder();
+            for (w, a) in pairs.zip(rest) {
+                let (w0, w1) = (row(&w[..LANES]), row(&w[LANES..]));
                 for l in 0..LANES {
-                    acc[l] += a * w[l];
+                    even[l] += a[0] * w0[l];
+                    odd[l] += a[1] * w1[l];
                 }
             }
-            for (o, a) in out.iter_mut().zip(acc) {
-                *o = a * scale;
+            if let [a] = tail {
+                let w = row(&rows[rows.len() - LANES..]);
+                for l in 0..LANES {
+                    even[l] += a * w[l];
+                }
+            }
+            for ((o, e), d) in out.iter_mut().zip(even).zip(odd) {
+                *o = (e + d) * scale;
             }
             return;
         }
