@@ -470,26 +470,12 @@ impl Dmp {
         // third pass) became a multiplication (the results move by an ulp).
         let (slope, eighth) = (1.5 / h, h / 8.0);
         let pairs = steps / 2;
-        // The chains of steps first, all DoF side by side: each DoF's chain is 3 dependent operations per
-        // pair and nothing else, so interleaving the DoF hides that latency (one DoF at a time, with the
-        // outputs in the same loop, the rollout took 96-98 instead of 86-89 µs, fastest of 400: fifth
-        // pass). v is kept at the even samples of the velocity columns for the output pass below.
+        // The chains of steps first, all DoF side by side ([`paired_chain`]); v is kept at the even
+        // samples of the velocity columns for the output pass below.
         // v = κ τ ẏ and ẏ(0) = start_velocity / κ, so v(0) = τ · start_velocity for every κ.
         let mut ends: Vec<(f64, f64)> =
             (0..dof).map(|j| (self.start[j], self.start_velocity[j] * self.duration)).collect();
-        let goal_terms: Vec<(f64, f64)> = self.goal.iter().map(|&g| propagator.goal_term(g)).collect();
-        for (j, &(y, v)) in ends.iter().enumerate() {
-            (positions[j * n], velocities[j * n]) = (y, v);
-        }
-        for p in 0..pairs {
-            let k = 2 * p;
-            for (j, (state, &(gy, gv))) in ends.iter_mut().zip(&goal_terms).enumerate() {
-                let c = j * n + k;
-                let (f0, fm, f1) = (forcing[c], forcing[c + 1], forcing[c + 2]);
-                *state = propagator.step_one(state.0, state.1, gy, gv, f0, fm, f1);
-                (positions[c + 2], velocities[c + 2]) = *state;
-            }
-        }
+        paired_chain(&propagator, &forcing, n, &self.goal, &mut ends, &mut positions, &mut velocities);
         // Then the outputs, DoF by DoF and every pair independent of the others: at the middle sample
         // the cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T and the acceleration from eq. 10 with
         // the interpolated state (v = T ẏ); at the even samples ẏ = v / T and eq. 10.
@@ -671,6 +657,38 @@ impl Dmp {
 
 /// Number of `dt` steps to reach `end_time` (the last sample at or just after it; an `end_time` within
 /// 1e−9 relative of a multiple of `dt` counts as that multiple).
+/// The paired RK4 steps `k → k + 2` of every DoF, side by side: from `state[j]` = (y, v) at sample 0,
+/// writes y and v at every even sample 2, 4, … < n into the DoF's columns (`positions[j * n + k]`,
+/// `velocities[j * n + k]`, and sample 0 too) and leaves the last (y, v) in `state`. `forcing[j * n + k]`
+/// holds the forcing term at every sample (the middle sample is each step's RK4 midpoint).
+///
+/// Each DoF's chain is 3 dependent operations per pair and nothing else, so interleaving the DoF hides
+/// that latency (one DoF at a time, with the outputs in the same loop, the rollout took 96-98 instead of
+/// 86-89 µs, fastest of 400: fifth pass).
+fn paired_chain(
+    propagator: &Propagator,
+    forcing: &[f64],
+    n: usize,
+    goal: &[f64],
+    state: &mut [(f64, f64)],
+    positions: &mut [f64],
+    velocities: &mut [f64],
+) {
+    let goal_terms: Vec<(f64, f64)> = goal.iter().map(|&g| propagator.goal_term(g)).collect();
+    for (j, &(y, v)) in state.iter().enumerate() {
+        (positions[j * n], velocities[j * n]) = (y, v);
+    }
+    for p in 0..n.saturating_sub(1) / 2 {
+        let k = 2 * p;
+        for (j, (state, &(gy, gv))) in state.iter_mut().zip(&goal_terms).enumerate() {
+            let c = j * n + k;
+            let (f0, fm, f1) = (forcing[c], forcing[c + 1], forcing[c + 2]);
+            *state = propagator.step_one(state.0, state.1, gy, gv, f0, fm, f1);
+            (positions[c + 2], velocities[c + 2]) = *state;
+        }
+    }
+}
+
 fn step_count(dt: f64, end_time: f64) -> Result<usize> {
     let steps = end_time / dt;
     let steps =
@@ -854,7 +872,7 @@ fn fit_columns(
 /// `RK4_OMEGA_STEP / ω`) against the data `y[j * n + k]`.
 ///
 /// Equivalent to `rollout_at_times(1.0, times, max_step, Rk4)`, but cheaper: the forcing term at the
-/// samples comes from the design matrix's activations (no new exponentials), and on a uniform grid whose
+/// samples comes from the design ([`Design::forcing`], no new exponentials), and on a uniform grid whose
 /// double spacing is within `max_step` each RK4 step spans two samples, so the sample in between *is* the
 /// RK4 midpoint and no basis function is evaluated at all; the position at that middle sample is the cubic
 /// Hermite interpolant of the two ends (error `(2h)⁴/384 · |y⁽⁴⁾|`, ≈ 1e−12 rad at 2 × 2 ms for the test
@@ -864,6 +882,7 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
     let (n, dof, tau) = (times.len(), dmp.dof, dmp.duration);
     let max_step = RK4_OMEGA_STEP * tau / (dmp.alpha_z * dmp.beta_z).sqrt();
     let system = System::new(dmp.alpha_z, dmp.beta_z, tau);
+    let forcing = design.forcing(&dmp.weights, dof);
     // Padded to the weight stride (zeros beyond `dof`), so the paired steps run in fixed 8-wide chunks.
     let stride = dmp.stride;
     let padded = |v: &[f64]| {
@@ -887,9 +906,11 @@ fn reproduction_error(dmp: &Dmp, design: &Design, times: &[f64], y: &[f64]) -> (
             max_error[j] = max_error[j].max(e);
         }
     };
+    // The forcing term at sample k, gathered from the design's columns into padded lanes.
     let sample_forcing = |k: usize, out: &mut [f64]| {
-        let (lo, row) = design.row(k);
-        dmp.combine(lo, row, design.phases[k], out);
+        for (j, o) in out.iter_mut().take(dof).enumerate() {
+            *o = forcing[j * n + k];
+        }
     };
     record(0, &pos);
     sample_forcing(0, &mut f0);

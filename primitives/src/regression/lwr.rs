@@ -10,29 +10,25 @@
 use super::Design;
 
 /// Weights `w[i * dof + j]` for column-major targets `targets[j * n + k]`.
+///
+/// By columns of the design ([`Design`]): its entries are `φ_i = x ψ_i / Σψ`, so with the raw sum `Σψ`
+/// of each sample `ψ_i s = φ_i Σψ` and the sums above run along each function's samples.
 pub(crate) fn fit(n_basis: usize, design: &Design, targets: &[f64], dof: usize) -> Vec<f64> {
-    let n = design.phases.len();
-    let mut numerator = vec![0.0; n_basis * dof];
-    let mut denominator = vec![0.0; n_basis];
-    for k in 0..n {
-        let (lo, row) = design.row(k);
-        let s = design.phases[k];
-        let scale = design.raw_sum(k);
-        for (a, &p) in row.iter().enumerate() {
-            let i = lo + a;
-            let psi = p * scale;
-            denominator[i] += psi * s * s;
-            let num = &mut numerator[i * dof..(i + 1) * dof];
-            for (j, num) in num.iter_mut().enumerate() {
-                *num += psi * s * targets[j * n + k];
-            }
+    let n = design.len();
+    let raw_sums: Vec<f64> = (0..n).map(|k| design.raw_sum(k)).collect();
+    let mut weights = vec![0.0; n_basis * dof];
+    let mut psi_s = Vec::with_capacity(n);
+    for (i, w) in weights.chunks_exact_mut(dof).enumerate() {
+        let (s, column) = design.column(i);
+        let k = s..s + column.len();
+        // ψ_i(x_k) s_k for the run.
+        psi_s.clear();
+        psi_s.extend(column.iter().zip(&raw_sums[k.clone()]).map(|(phi, sum)| phi * sum));
+        let d: f64 = psi_s.iter().zip(&design.phases[k.clone()]).map(|(p, x)| p * x).sum();
+        for (j, w) in w.iter_mut().enumerate() {
+            let num: f64 = psi_s.iter().zip(&targets[j * n + k.start..j * n + k.end]).map(|(p, f)| p * f).sum();
+            *w = if d > f64::MIN_POSITIVE { num / d } else { 0.0 };
         }
     }
-    for i in 0..n_basis {
-        let d = denominator[i];
-        for w in &mut numerator[i * dof..(i + 1) * dof] {
-            *w = if d > f64::MIN_POSITIVE { *w / d } else { 0.0 };
-        }
-    }
-    numerator
+    weights
 }

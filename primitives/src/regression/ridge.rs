@@ -34,8 +34,7 @@ pub(crate) fn fit(
             expected: "finite and >= 0 (default 1e-8)",
         });
     }
-    let n = design.phases.len();
-    let widest = (0..n).map(|k| design.row(k).1.len()).max().unwrap_or(0);
+    let widest = design.widest;
     if dof <= LANES {
         if widest <= 12 {
             return banded::<12>(n_basis, design, targets, dof, lambda);
@@ -74,7 +73,7 @@ struct BandedNormal<const W: usize> {
 }
 
 /// Builds `ΦᵀΦ` (upper band) and `Φᵀ F` from the columns of `Φ`: every entry is one dot product of two
-/// column segments over the samples where both functions are active (see [`super::Columns`]).
+/// column segments over the samples where both functions are active (see [`Design`]).
 ///
 /// Why by columns (fourth pass): the former per-sample outer products did `W` (= 12) Gram updates per
 /// active function, but on average only `(L + 1)/2 ≈ 5` of them are non-zero (`L ≈ 9` active functions per
@@ -89,13 +88,12 @@ fn accumulate_banded<const W: usize>(
     dof: usize,
 ) -> BandedNormal<W> {
     let n = design.phases.len();
-    let columns = design.columns(n_basis);
     let mut gram = vec![0.0; (n_basis + W) * W];
     let mut rhs = vec![0.0; n_basis * LANES];
     for (a, (g, r)) in gram.chunks_exact_mut(W).zip(rhs.chunks_exact_mut(LANES)).take(n_basis).enumerate() {
-        let (sa, ca) = columns.get(a);
+        let (sa, ca) = design.column(a);
         for (d, g) in g.iter_mut().enumerate().take(n_basis - a) {
-            let (sb, cb) = columns.get(a + d);
+            let (sb, cb) = design.column(a + d);
             let start = sa.max(sb);
             let end = (sa + ca.len()).min(sb + cb.len());
             if start < end {
@@ -211,12 +209,11 @@ fn accumulate_columns(
     dof: usize,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
     let n = design.phases.len();
-    let columns = design.columns(n_basis);
     let mut g = DMatrix::<f64>::zeros(n_basis, n_basis);
     for a in 0..n_basis {
-        let (sa, ca) = columns.get(a);
+        let (sa, ca) = design.column(a);
         for b in a..n_basis {
-            let (sb, cb) = columns.get(b);
+            let (sb, cb) = design.column(b);
             let start = sa.max(sb);
             let end = (sa + ca.len()).min(sb + cb.len());
             if start < end {
@@ -228,7 +225,7 @@ fn accumulate_columns(
     }
     let mut b = DMatrix::<f64>::zeros(n_basis, dof);
     for a in 0..n_basis {
-        let (sa, ca) = columns.get(a);
+        let (sa, ca) = design.column(a);
         for j in 0..dof {
             b[(a, j)] = dot(ca, &targets[j * n + sa..j * n + sa + ca.len()]);
         }
@@ -283,18 +280,11 @@ mod tests {
         const W: usize = 16;
         let normal = accumulate_banded::<W>(30, &design, &targets, dof);
         let (g2, b2) = accumulate_columns(30, &design, &targets, dof);
-        // The definition, densely: Φ row by row from the design's bands, ΦᵀΦ and ΦᵀF by nalgebra; for the
-        // fits' decreasing phases (bands moving up: `Columns` sweeps) and increasing ones (the general
-        // per-entry run bounds).
+        // The definition, densely: Φ from the design, ΦᵀΦ and ΦᵀF by nalgebra; for the fits' decreasing
+        // phases (the schedule's runs) and increasing ones (sample by sample, runs from the rows).
         let reversed: Vec<f64> = phases.iter().rev().copied().collect();
-        for (phases, design) in [(&phases, &design), (&reversed, &Design::new(&basis, &reversed))] {
-            let mut phi = DMatrix::<f64>::zeros(n, 30);
-            for k in 0..n {
-                let (lo, row) = design.row(k);
-                for (a, &r) in row.iter().enumerate() {
-                    phi[(k, lo + a)] = r * phases[k];
-                }
-            }
+        for design in [&design, &Design::new(&basis, &reversed)] {
+            let phi = design.dense();
             let f = DMatrix::from_column_slice(n, dof, &targets);
             let (g_ref, b_ref) = (phi.transpose() * &phi, phi.transpose() * f);
             let (g, b) = accumulate_columns(30, design, &targets, dof);
