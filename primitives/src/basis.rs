@@ -401,9 +401,10 @@ impl Basis {
                 let len = (run.end - k).min(BLOCK);
                 let a = &mut block[..len];
                 let (x, m) = (&phases[k..k + len], &schedule.min_exponent[k..k + len]);
+                // Within the cutoff band `m − e ≥ −20.3`: the activation exponential's range.
                 for ((a, &x), &m) in a.iter_mut().zip(x).zip(m) {
                     let d = x - c;
-                    *a = crate::exp::exp_nonpositive(m - h * d * d);
+                    *a = crate::exp::exp_activation(m - h * d * d);
                 }
                 visit(i, k, a);
                 k += len;

@@ -55,6 +55,38 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     f64::from_bits(p.to_bits().wrapping_add(k_bits << 52))
 }
 
+/// `exp(x)` for the basis activations of a rollout or fit, `x ∈ [−64, 0]`, to a relative error of 1e−13
+/// (test `activation_exp_matches_libm`: measured 7.9e−14) — far below the 2e−9 by which the cutoff of
+/// [`crate::basis`] already truncates the activations — in ≈ 25 instead of ≈ 35 operations: the
+/// polynomial has degree 7 instead of 9 (Chebyshev fit of `(e^r − 1 − r)/r²`, `mpmath.chebyfit` at 50
+/// digits; relative error 7.4e−14), `ln 2` is one constant (`|k| ≤ 93` keeps its rounding below 1e−14
+/// in `r`) and there is no clamp. Fifth pass: the exponentials were half of a rollout's time.
+/// Arguments below −64 are not clamped: callers keep them within (a band's `m − e_i ≥ −20.3`).
+#[inline(always)]
+pub fn exp_activation(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0;
+    // q(r) ≈ (e^r − 1 − r)/r², lowest degree first.
+    const Q: [f64; 8] = [
+        0.499_999_999_999_551_1,
+        0.166_666_666_666_625_86,
+        0.041_666_666_786_265_73,
+        0.008_333_333_344_202_98,
+        0.001_388_883_911_057_200_9,
+        0.000_198_412_245_996_560_11,
+        2.486_787_017_968_772_7e-5,
+        2.761_756_478_587_608_6e-6,
+    ];
+    let t = x * std::f64::consts::LOG2_E + SHIFT;
+    let k = t - SHIFT;
+    let r = x - k * std::f64::consts::LN_2;
+    let (r2, p01, p23, p45, p67) =
+        (r * r, Q[0] + Q[1] * r, Q[2] + Q[3] * r, Q[4] + Q[5] * r, Q[6] + Q[7] * r);
+    let q = (p01 + p23 * r2) + (p45 + p67 * r2) * (r2 * r2);
+    let p = 1.0 + (r + r2 * q);
+    let k_bits = t.to_bits().wrapping_sub(SHIFT.to_bits());
+    f64::from_bits(p.to_bits().wrapping_add(k_bits << 52))
+}
+
 /// `exp(x)`: [`exp_nonpositive`] for `x ≤ 0` (every phase and activation), libm otherwise.
 #[inline(always)]
 pub fn exp(x: f64) -> f64 {
@@ -68,6 +100,23 @@ pub fn exp(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn activation_exp_matches_libm() {
+        let mut worst = 0.0f64;
+        for k in 0..=640_000 {
+            let x = -64.0 * k as f64 / 640_000.0;
+            worst = worst.max((exp_activation(x) - x.exp()).abs() / x.exp());
+        }
+        for k in 0..=93 {
+            for dr in [-0.5, 0.5] {
+                let x = ((-(k as f64) + dr) * std::f64::consts::LN_2).clamp(-64.0, 0.0);
+                worst = worst.max((exp_activation(x) - x.exp()).abs() / x.exp());
+            }
+        }
+        assert!(worst < 2e-13, "worst relative error on [-64, 0]: {worst:e}");
+        assert_eq!(exp_activation(0.0), 1.0);
+    }
 
     #[test]
     fn fast_exp_matches_libm() {

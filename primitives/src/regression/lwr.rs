@@ -26,7 +26,8 @@ pub(crate) fn fit(n_basis: usize, design: &Design, targets: &[f64], dof: usize) 
         psi_s.extend(column.iter().zip(&raw_sums[k.clone()]).map(|(phi, sum)| phi * sum));
         let d: f64 = psi_s.iter().zip(&design.phases[k.clone()]).map(|(p, x)| p * x).sum();
         for (j, w) in w.iter_mut().enumerate() {
-            let num: f64 = psi_s.iter().zip(&targets[j * n + k.start..j * n + k.end]).map(|(p, f)| p * f).sum();
+            let num: f64 =
+                psi_s.iter().zip(&targets[j * n + k.start..j * n + k.end]).map(|(p, f)| p * f).sum();
             *w = if d > f64::MIN_POSITIVE { num / d } else { 0.0 };
         }
     }
