@@ -11,17 +11,22 @@
 //! `ψ_i / Σψ = exp(m − e_i) / Σ_j exp(m − e_j)` with `m = min_j e_j`. Subtracting `m` makes the ratio immune
 //! to underflow (far from every centre all `ψ_i` underflow to 0 and the printed ratio would be 0/0).
 //!
-//! Only a window of functions around the most active one is evaluated, wide enough that every skipped term
-//! has `e_i − m > `[`ACTIVATION_CUTOFF`]` = 20`: each is below `e^{−20} ≈ 2.1e−9` of the largest, and the
-//! Gaussians fall off so fast (`e_i − m` grows roughly with the square of the distance in spacings: ≈ 20,
-//! 30, 42, … for the first skipped ones) that all skipped terms together stay below `2.2e−9` of the largest
-//! on each side. Each normalised activation therefore changes by less than `≈ 4.4e−9` (measured: 2.0e−9
-//! for 50 functions, test `truncation_error_is_bounded`) and the forcing term by less than
-//! `≈ 4.4e−9 · x · max|w|` (≈ 3e−6 for the weights of a 1 rad reach, ≈ 6e−9 rad of position after division
-//! by `α_z β_z`), far below what a fit resolves. The window holds 10.5 functions on average over the test
-//! reach's phases, the cutoff band 8.6 of them; a fit's design matrix keeps only the cutoff band of each
-//! row ([`crate::regression`]). The window starts from the previous one (a hint) or from a bisection when
-//! the exponents are unimodal in `i` (always for [`Basis::new`], see `is_unimodal`), else from a full scan.
+//! Only the **cutoff band** is summed: the functions with `e_i − m ≤ `[`ACTIVATION_CUTOFF`]` = 20`. Each
+//! skipped term is below `e^{−20} ≈ 2.1e−9` of the largest, and the Gaussians fall off so fast (`e_i − m`
+//! grows roughly with the square of the distance in spacings: ≈ 20, 30, 42, … for the first skipped ones)
+//! that all skipped terms together stay below `2.2e−9` of the largest on each side. Each normalised
+//! activation therefore changes by less than `≈ 4.4e−9` (measured: 2.0e−9 for 50 functions, test
+//! `truncation_error_is_bounded`) and the forcing term by less than `≈ 4.4e−9 · x · max|w|` (≈ 3e−6 for
+//! the weights of a 1 rad reach, ≈ 6e−9 rad of position after division by `α_z β_z`), far below what a
+//! fit resolves. The band holds 8.6 functions on average over the test reach's phases.
+//!
+//! Two ways to find it, which select the same functions and use the same exponential
+//! ([`crate::exp::exp_activation`]), so their results agree to rounding: at one phase (a control loop,
+//! [`Basis::activate_near`]) the exponents of a fixed window around the most active function, found from
+//! the previous one (a hint) or by bisection when the exponents are unimodal in `i` (always for
+//! [`Basis::new`], see `is_unimodal`), else by a full scan, and cut to the band; along a whole
+//! non-increasing sequence of phases (a rollout's or a fit's, [`Basis::schedule`]) each function's run of
+//! samples, evaluated one function at a time ([`Basis::activations_along`]).
 
 use crate::error::{positive, PrimitivesError, Result};
 
@@ -264,11 +269,20 @@ impl Basis {
         while hi + 1 < n && self.exponent(hi, phase) <= limit {
             hi += 1;
         }
-        // Exponents and activations of the window in one branch-free, vectorisable loop.
+        // The window's exponents in one branch-free, vectorisable loop, then the window cut to exactly the
+        // cutoff band — the functions beyond it are a prefix and a suffix (the exponents fall towards the
+        // peak), counted without branches — so that this evaluation and a schedule's
+        // ([`Basis::schedule`], rollouts and fits) sum the same functions with the same exponential.
         let (c, h) = (&self.centres[lo..=hi], &self.widths[lo..=hi]);
         for ((s, &c), &h) in scratch[lo..=hi].iter_mut().zip(c).zip(h) {
             let d = phase - c;
-            *s = crate::exp::exp_nonpositive(m - h * d * d);
+            *s = h * d * d;
+        }
+        let beyond = |s: &[f64]| s.iter().map(|&e| usize::from(e > limit)).sum::<usize>();
+        let (below, above) = (beyond(&scratch[lo..i]), beyond(&scratch[i + 1..=hi]));
+        let (lo, hi) = (lo + below, hi - above);
+        for s in &mut scratch[lo..=hi] {
+            *s = crate::exp::exp_activation(m - *s);
         }
         (lo, i, hi, m)
     }

@@ -470,12 +470,16 @@ impl Dmp {
         // third pass) became a multiplication (the results move by an ulp).
         let (slope, eighth) = (1.5 / h, h / 8.0);
         let pairs = steps / 2;
-        // The chains of steps first, all DoF side by side ([`paired_chain`]); v is kept at the even
+        // The chains of steps first, all DoF side by side ([`chain`]); v is kept at the even
         // samples of the velocity columns for the output pass below.
         // v = κ τ ẏ and ẏ(0) = start_velocity / κ, so v(0) = τ · start_velocity for every κ.
         let mut ends: Vec<(f64, f64)> =
             (0..dof).map(|j| (self.start[j], self.start_velocity[j] * self.duration)).collect();
-        paired_chain(&propagator, &forcing, n, &self.goal, &mut ends, &mut positions, &mut velocities);
+        let f = &forcing;
+        chain(&propagator, n, 2, &self.goal, &mut ends, &mut positions, &mut velocities, |j, s| {
+            let c = j * n + 2 * s;
+            (f[c], f[c + 1], f[c + 2])
+        });
         // Then the outputs, DoF by DoF and every pair independent of the others: at the middle sample
         // the cubic Hermite on [0, h] at h/2 with slopes ẏ = v / T and the acceleration from eq. 10 with
         // the interpolated state (v = T ẏ); at the even samples ẏ = v / T and eq. 10.
@@ -530,41 +534,53 @@ impl Dmp {
 
     /// Steps of `dt` of `integrator` from 0 to `steps · dt` (the body of [`Dmp::rollout_with`]): what a
     /// [`DmpRunner`] stepped to `k · dt` computes, but with the phases (RK4 midpoints included) from
-    /// vectorised passes over the grid, and RK4 steps (all of length `dt`) applied as their affine map
-    /// ([`Propagator`], a few ulp from the staged step). Euler keeps the staged step: it is already a
-    /// short chain, and its map measured 2 % more instructions per rollout.
+    /// vectorised passes over the grid, the forcing term along them ([`crate::forcing`]), and every step
+    /// (all of length `dt`) applied as its affine map ([`Propagator`], a few ulp from the staged step),
+    /// DoF side by side ([`chain`]). Fifth pass: 1000 Euler steps 131-146 → ≈ 80 µs (criterion, A/B).
     fn rollout_uniform(&self, time_scale: f64, dt: f64, steps: usize, integrator: Integrator) -> Rollout {
-        let (n, stride) = (steps + 1, self.stride);
+        let (n, dof) = (steps + 1, self.dof);
         let system = System::new(self.alpha_z, self.beta_z, time_scale * self.duration);
         let rk4 = integrator == Integrator::Rk4;
         let propagator = Propagator::new(&system, dt, rk4);
         let phases = self.phase.at_grid(dt, 0.0, n, self.duration, time_scale);
         let mids = if rk4 { self.phase.at_grid(dt, 0.5, steps, self.duration, time_scale) } else { vec![] };
-        let mut st = crate::runner::Transform::new(self, time_scale);
-        let (mut gy, mut gv) = (vec![0.0; stride], vec![0.0; stride]);
-        propagator.goal_terms(&st.goal, &mut gy, &mut gv);
-        // Sample by sample, as the runner evaluates it (the same window of basis functions, so the
-        // samples equal a runner's to rounding; [`crate::forcing`]'s cutoff band would differ by ≈ 1e−9).
-        let (mut fm, mut f1) = (vec![0.0; stride], vec![0.0; stride]);
-        let mut scratch = vec![0.0; self.basis.len()];
-        let mut hint = None;
-        let mut out = RolloutWriter::new(n, self.dof);
-        out.push_raw(0.0, phases[0], &st.y, &st.yd, &st.ydd);
-        for k in 1..=steps {
-            if rk4 {
-                hint = Some(self.forcing_term_near(mids[k - 1], hint, &mut scratch, &mut fm));
+        // The forcing term at every sample and midpoint first ([`crate::forcing`]: the same cutoff band
+        // and exponential as the runner's evaluation), then the chains of steps ([`chain`]) and the
+        // outputs column by column, as in [`Dmp::rollout`].
+        let (forcing, mid_forcing) =
+            (crate::forcing::forcing_along(self, &phases), crate::forcing::forcing_along(self, &mids));
+        let (mut positions, mut velocities, mut accelerations) =
+            (vec![0.0; n * dof], vec![0.0; n * dof], vec![0.0; n * dof]);
+        // v = κ τ ẏ and ẏ(0) = start_velocity / κ, so v(0) = τ · start_velocity for every κ.
+        let mut state: Vec<(f64, f64)> =
+            (0..dof).map(|j| (self.start[j], self.start_velocity[j] * self.duration)).collect();
+        let (f, fm) = (&forcing, &mid_forcing);
+        chain(&propagator, n, 1, &self.goal, &mut state, &mut positions, &mut velocities, |j, s| {
+            let c = j * n + s;
+            // Euler's map has no midpoint or end terms (their coefficients are zero).
+            (f[c], if rk4 { fm[j * steps + s] } else { 0.0 }, f[c + 1])
+        });
+        let inv_t = system.inv_duration();
+        for j in 0..dof {
+            let column = j * n..(j + 1) * n;
+            let (f, y, v, ydd) = (
+                &forcing[column.clone()],
+                &positions[column.clone()],
+                &mut velocities[column.clone()],
+                &mut accelerations[column],
+            );
+            for (((ydd, v), &y), &f) in ydd.iter_mut().zip(v.iter_mut()).zip(y).zip(f) {
+                *ydd = system.acceleration(y, *v, self.goal[j], f);
+                *v *= inv_t;
             }
-            hint = Some(self.forcing_term_near(phases[k], hint, &mut scratch, &mut f1));
-            if rk4 {
-                propagator.step(&mut st.y, &mut st.v, &gy, &gv, &st.f_now, &fm, &f1);
-            } else {
-                system.euler_step(&mut st.y, &mut st.v, &st.goal, &st.f_now, dt);
-            }
-            std::mem::swap(&mut st.f_now, &mut f1);
-            st.update_outputs();
-            out.push_raw(k as f64 * dt, phases[k], &st.y, &st.yd, &st.ydd);
         }
-        out.finish()
+        Rollout {
+            times: (0..n).map(|k| k as f64 * dt).collect(),
+            phases,
+            positions: DMatrix::from_vec(n, dof, positions),
+            velocities: DMatrix::from_vec(n, dof, velocities),
+            accelerations: DMatrix::from_vec(n, dof, accelerations),
+        }
     }
 
     /// Samples every `dt` seconds from 0 to `end_time` (may exceed `κ τ_dmp`) with steps of `dt` of the
@@ -657,34 +673,37 @@ impl Dmp {
 
 /// Number of `dt` steps to reach `end_time` (the last sample at or just after it; an `end_time` within
 /// 1e−9 relative of a multiple of `dt` counts as that multiple).
-/// The paired RK4 steps `k → k + 2` of every DoF, side by side: from `state[j]` = (y, v) at sample 0,
-/// writes y and v at every even sample 2, 4, … < n into the DoF's columns (`positions[j * n + k]`,
-/// `velocities[j * n + k]`, and sample 0 too) and leaves the last (y, v) in `state`. `forcing[j * n + k]`
-/// holds the forcing term at every sample (the middle sample is each step's RK4 midpoint).
+/// Steps of equal length for every DoF, side by side: from `state[j]` = (y, v) at sample 0, step `s`
+/// goes from sample `s · span` to `(s + 1) · span` with the forcing `(f0, fm, f1) = inputs(j, s)` (start,
+/// RK4 midpoint, end) as the affine map of [`Propagator`], writing y and v at every sample it reaches into
+/// the DoF's columns (`positions[j * n + k]`, `velocities[j * n + k]`, and sample 0 too); the last (y, v)
+/// stays in `state`.
 ///
-/// Each DoF's chain is 3 dependent operations per pair and nothing else, so interleaving the DoF hides
-/// that latency (one DoF at a time, with the outputs in the same loop, the rollout took 96-98 instead of
-/// 86-89 µs, fastest of 400: fifth pass).
-fn paired_chain(
+/// Each DoF's chain is 3 dependent operations per step and nothing else, so interleaving the DoF hides
+/// that latency (one DoF at a time, with the outputs in the same loop, the paired rollout took 96-98
+/// instead of 86-89 µs, fastest of 400: fifth pass).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn chain(
     propagator: &Propagator,
-    forcing: &[f64],
     n: usize,
+    span: usize,
     goal: &[f64],
     state: &mut [(f64, f64)],
     positions: &mut [f64],
     velocities: &mut [f64],
+    inputs: impl Fn(usize, usize) -> (f64, f64, f64),
 ) {
     let goal_terms: Vec<(f64, f64)> = goal.iter().map(|&g| propagator.goal_term(g)).collect();
     for (j, &(y, v)) in state.iter().enumerate() {
         (positions[j * n], velocities[j * n]) = (y, v);
     }
-    for p in 0..n.saturating_sub(1) / 2 {
-        let k = 2 * p;
+    for s in 0..n.saturating_sub(1) / span {
+        let k = (s + 1) * span;
         for (j, (state, &(gy, gv))) in state.iter_mut().zip(&goal_terms).enumerate() {
-            let c = j * n + k;
-            let (f0, fm, f1) = (forcing[c], forcing[c + 1], forcing[c + 2]);
+            let (f0, fm, f1) = inputs(j, s);
             *state = propagator.step_one(state.0, state.1, gy, gv, f0, fm, f1);
-            (positions[c + 2], velocities[c + 2]) = *state;
+            (positions[j * n + k], velocities[j * n + k]) = *state;
         }
     }
 }

@@ -122,8 +122,7 @@ impl Design {
         Self { start, offset, values, widest, sum_and_min, phases: phases.to_vec() }
     }
 
-    /// Sample by sample from the evaluated window ([`Basis::activate_near`]), trimmed to the cutoff, then
-    /// transposed into runs (zeros inside a run where a sample does not activate the function).
+    /// Sample by sample ([`Basis::activate_near`]), then transposed into runs (zeros inside a run where a sample does not activate the function).
     fn by_sample(basis: &Basis, phases: &[f64]) -> Self {
         let (n, n_basis) = (phases.len(), basis.len());
         let mut scratch = vec![0.0; n_basis];
@@ -133,21 +132,13 @@ impl Design {
         let mut sum_and_min = Vec::with_capacity(n);
         row_offset.push(0);
         let mut hint = None;
-        // Rows keep only the cutoff band of the evaluated window (`exp(m − e_i) ≥ e^{−20}`, see
-        // [`crate::basis`]), the same functions as the schedule's band. Counted without branches (they
-        // are a prefix and a suffix of the window: the activations rise towards the peak).
-        let threshold = crate::exp::exp_nonpositive(-crate::basis::ACTIVATION_CUTOFF);
+        // Each row is the sample's cutoff band ([`Basis::activate_near`]), the functions of a schedule.
         for &x in phases {
             let band = basis.activate_near(x, hint, &mut scratch);
             hint = Some(band.peak);
-            let window = &scratch[band.lo..=band.hi];
-            let split = band.peak - band.lo;
-            let below = |s: &[f64]| s.iter().map(|&a| usize::from(a < threshold)).sum::<usize>();
-            let (first, last) = (below(&window[..split]), below(&window[split + 1..]));
-            let row_lo = band.lo + first;
             let scale = x / band.sum;
-            rows.extend(scratch[row_lo..=band.hi - last].iter().map(|a| a * scale));
-            lo.push(row_lo);
+            rows.extend(scratch[band.lo..=band.hi].iter().map(|a| a * scale));
+            lo.push(band.lo);
             row_offset.push(rows.len());
             sum_and_min.push((band.sum, band.min_exponent));
         }
