@@ -536,7 +536,8 @@ impl Dmp {
     /// [`DmpRunner`] stepped to `k · dt` computes, but with the phases (RK4 midpoints included) from
     /// vectorised passes over the grid, the forcing term along them ([`crate::forcing`]), and every step
     /// (all of length `dt`) applied as its affine map ([`Propagator`], a few ulp from the staged step),
-    /// DoF side by side ([`chain`]). Fifth pass: 1000 Euler steps 131-146 → ≈ 80 µs (criterion, A/B).
+    /// DoF side by side ([`chain`]). Fifth pass: 1000 Euler steps 153-164 → 89-95 µs (criterion, A/B,
+    /// docs/BENCHMARKS.md).
     fn rollout_uniform(&self, time_scale: f64, dt: f64, steps: usize, integrator: Integrator) -> Rollout {
         let (n, dof) = (steps + 1, self.dof);
         let system = System::new(self.alpha_z, self.beta_z, time_scale * self.duration);
@@ -680,8 +681,9 @@ impl Dmp {
 /// stays in `state`.
 ///
 /// Each DoF's chain is 3 dependent operations per step and nothing else, so interleaving the DoF hides
-/// that latency (one DoF at a time, with the outputs in the same loop, the paired rollout took 96-98
-/// instead of 86-89 µs, fastest of 400: fifth pass).
+/// that latency (fifth pass, the paired rollout, fastest of 400: one DoF at a time with the outputs in
+/// the same loop 96-98 µs, chain and outputs in separate loops 90-93 µs, the DoF's chains side by side
+/// 86-89 µs).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn chain(
