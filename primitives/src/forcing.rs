@@ -10,9 +10,8 @@
 //! `a_k w_i` to its numerator; then `f_k = x_k · num_k / den_k`. The per-sample search and window
 //! bookkeeping disappear and every loop runs long with a fixed body (docs/BENCHMARKS.md, fifth pass).
 //!
-//! Same terms as the per-sample evaluation, except that exactly the cutoff band is summed (the window of
-//! the per-sample path also adds the few functions just beyond the cutoff, each below `e^{−20}` of the
-//! peak): the two agree to the truncation bound of [`crate::basis`] (≈ 4.4e−9 of `x · max|w|`; test
+//! The same terms as the per-sample evaluation (the same cutoff band, the same exponential, see
+//! [`crate::basis`]), summed in another order: the two agree to rounding (test
 //! `forcing_along_matches_the_per_sample_term`).
 
 use crate::dmp::Dmp;
@@ -82,8 +81,9 @@ mod tests {
     }
 
     /// Along rollout grids (uniform in time, at κ = 1 and 2, and the uneven phases of a fit) the
-    /// function-by-function forcing term equals the per-sample one to the truncation bound of
-    /// [`crate::basis`]: `4.4e−9 · x · max|w|` per entry. Measured worst: 2.5e−10 (7 DoF), 2.6e−10 (11).
+    /// function-by-function forcing term equals the per-sample one to rounding: the same ≈ 9 terms, each
+    /// at most `x · max|w|`, summed in another order, so within a few ulp of that: bound
+    /// `1e−14 · x · max|w|` per entry. Measured worst: 7.1e−16 (7 DoF), 5.3e−16 (11).
     #[test]
     fn forcing_along_matches_the_per_sample_term() {
         for dof in [7, 11] {
@@ -109,7 +109,7 @@ mod tests {
                         worst = worst.max((along[j * n + k] - single[j]).abs() / (x * max_w));
                     }
                 }
-                assert!(worst < 4.4e-9, "{dof} DoF: worst difference {worst:e} of x·max|w|");
+                assert!(worst < 1e-14, "{dof} DoF: worst difference {worst:e} of x·max|w|");
             }
         }
     }
