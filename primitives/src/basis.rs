@@ -258,8 +258,7 @@ impl Basis {
         let n = self.centres.len();
         let (i, m) = self.peak(phase, hint);
         // A window of ±`window` functions around the peak, widened until its edges are beyond the cutoff
-        // (by unimodality everything outside is then beyond it too); its exponents are computed in one
-        // branch-free, vectorisable loop.
+        // (by unimodality everything outside is then beyond it too).
         let limit = m + ACTIVATION_CUTOFF;
         let mut lo = i.saturating_sub(self.window);
         let mut hi = (i + self.window).min(n - 1);
@@ -328,8 +327,8 @@ impl Basis {
     /// sequence of phases in `[0, 1]` — the phases of a rollout or of a fit's samples — when both ends of
     /// the band move monotonically along it, so that each function is active on one contiguous run of
     /// samples ([`BandSchedule`]). `None` for other bases or sequences (non-unimodal bases, increasing or
-    /// out-of-range phases, bands whose first function moves back, as below the last centre where ever more
-    /// functions come within the cutoff); callers then evaluate sample by sample.
+    /// out-of-range phases, a band that would have to move back, as it can far below the last centre when
+    /// ever more functions come within the cutoff); callers then evaluate sample by sample.
     pub(crate) fn schedule(&self, phases: &[f64]) -> Option<BandSchedule> {
         if !self.unimodal {
             return None;
