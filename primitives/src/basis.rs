@@ -20,13 +20,15 @@
 //! the weights of a 1 rad reach, ≈ 6e−9 rad of position after division by `α_z β_z`), far below what a
 //! fit resolves. The band holds 8.6 functions on average over the test reach's phases.
 //!
-//! Two ways to find it, which select the same functions and use the same exponential
+//! For unimodal exponents (always for [`Basis::new`], see `is_unimodal`) and phases in [0, 1], two ways to
+//! find it, which select the same functions and use the same exponential
 //! ([`crate::exp::exp_activation`]), so their results agree to rounding: at one phase (a control loop,
 //! [`Basis::activate_near`]) the exponents of a fixed window around the most active function, found from
-//! the previous one (a hint) or by bisection when the exponents are unimodal in `i` (always for
-//! [`Basis::new`], see `is_unimodal`), else by a full scan, and cut to the band; along a whole
-//! non-increasing sequence of phases (a rollout's or a fit's, [`Basis::schedule`]) each function's run of
-//! samples, evaluated one function at a time ([`Basis::activations_along`]).
+//! the previous one (a hint) or by bisection, cut to the band; along a whole non-increasing sequence of
+//! phases (a rollout's or a fit's, [`Basis::schedule`]) each function's run of samples, evaluated one
+//! function at a time ([`Basis::activations_along`]). Other bases and phases take a full scan of all
+//! exponents: from the first to the last function within the cutoff (for exponents that are not
+//! unimodal that range may hold functions beyond it), with the clamped [`crate::exp::exp_nonpositive`].
 
 use crate::error::{positive, PrimitivesError, Result};
 
@@ -414,7 +416,7 @@ impl Basis {
                 let len = (run.end - k).min(BLOCK);
                 let a = &mut block[..len];
                 let (x, m) = (&phases[k..k + len], &schedule.min_exponent[k..k + len]);
-                // Within the cutoff band `m − e ≥ −20.3`: the activation exponential's range.
+                // Within the cutoff band `m − e ≥ −20`: in the activation exponential's range.
                 for ((a, &x), &m) in a.iter_mut().zip(x).zip(m) {
                     let d = x - c;
                     *a = crate::exp::exp_activation(m - h * d * d);
@@ -485,11 +487,12 @@ mod tests {
         }
     }
 
-    /// The truncation bound of the module doc: every normalised activation within 4.4e−9 of the full
-    /// (untruncated) evaluation and every skipped function beyond the cutoff, on a fine phase grid beyond
-    /// both ends of the centres; for 50 functions, and a coarse (10) and fine (200) basis. Measured worst
-    /// differences of the evaluated window: 2.8e−16 (10), 5.2e−13 (50), 1.0e−13 (200); the fit's design
-    /// rows, cut to the cutoff band, are checked in `regression::tests::design_rows_within_the_bound`.
+    /// The truncation bound of the module doc: every normalised activation of the cutoff band within 4.4e−9
+    /// of the full (untruncated) evaluation and every skipped function beyond the cutoff, on a fine phase
+    /// grid beyond both ends of the centres; for 50 functions, and a coarse (10) and fine (200) basis.
+    /// Measured worst differences: 1.5e−9 (10), 2.0e−9 (50), 1.9e−9 (200) — the skipped terms themselves,
+    /// now that the band is cut to the cutoff; the fit's design (by schedule and sample by sample) is
+    /// checked in `regression::tests::design_within_the_bound`.
     #[test]
     fn truncation_error_is_bounded() {
         for n in [10, 50, 200] {
@@ -524,8 +527,8 @@ mod tests {
                 let slow = b.band_by_scan(x, &mut s2);
                 for hint in [None, Some(0), Some(n / 2), Some(n - 1)] {
                     let fast = b.band_by_descent(x, hint, &mut s1);
-                    // The window contains the cutoff band; the minimum may differ by rounding where
-                    // exponents tie (x = 0).
+                    // The descent's band is the cutoff band (asserted as containment: the minimum, and so
+                    // the cutoff, may differ by rounding where exponents tie, x = 0).
                     assert!(fast.0 <= slow.0 && fast.2 >= slow.2, "n = {n}, x = {x}, hint {hint:?}");
                     assert!((fast.3 - slow.3).abs() <= 1e-9 * slow.3.max(1.0));
                 }

@@ -448,12 +448,13 @@ impl Dmp {
 
     /// RK4 over pairs of samples `k → k+2` with the forcing at `k+1` as midpoint (see [`Dmp::rollout`]).
     ///
-    /// Computed column by column, in the layout of the result: the forcing term at every sample first
-    /// ([`crate::forcing`], one basis function at a time), then for each DoF its chain of paired steps —
-    /// every step has the same length `2 dt`, so each is the affine map of [`Propagator`] — writing
-    /// position, velocity and acceleration of both samples of the step straight into that DoF's columns.
-    /// The DoF are independent (eq. 10 couples them only through the shared phase), so this is the same
-    /// arithmetic as stepping all DoF together, without staging rows and transposing them (fifth pass,
+    /// Computed in the layout of the result (column-major): the forcing term at every sample first
+    /// ([`crate::forcing`], one basis function at a time); then the chains of paired steps of all DoF side
+    /// by side ([`chain`]: every step has the same length `2 dt`, so each is the affine map of
+    /// [`Propagator`]), writing y and v at the even samples into the DoF's columns; then, column by column,
+    /// the outputs (the middle samples by cubic Hermite interpolation, velocities, accelerations of
+    /// eq. 10). The DoF are independent (eq. 10 couples them only through the shared phase), so this is
+    /// the arithmetic of stepping all DoF together, without staging rows and transposing them (fifth pass,
     /// docs/BENCHMARKS.md).
     fn rollout_paired(&self, time_scale: f64, dt: f64, steps: usize) -> Rollout {
         let (n, dof) = (steps + 1, self.dof);
@@ -672,8 +673,6 @@ impl Dmp {
     }
 }
 
-/// Number of `dt` steps to reach `end_time` (the last sample at or just after it; an `end_time` within
-/// 1e−9 relative of a multiple of `dt` counts as that multiple).
 /// Steps of equal length for every DoF, side by side: from `state[j]` = (y, v) at sample 0, step `s`
 /// goes from sample `s · span` to `(s + 1) · span` with the forcing `(f0, fm, f1) = inputs(j, s)` (start,
 /// RK4 midpoint, end) as the affine map of [`Propagator`], writing y and v at every sample it reaches into
@@ -710,6 +709,8 @@ fn chain(
     }
 }
 
+/// Number of `dt` steps to reach `end_time` (the last sample at or just after it; an `end_time` within
+/// 1e−9 relative of a multiple of `dt` counts as that multiple).
 fn step_count(dt: f64, end_time: f64) -> Result<usize> {
     let steps = end_time / dt;
     let steps =
@@ -738,14 +739,15 @@ pub(crate) fn advance(runner: &mut DmpRunner, dmp: &Dmp, target: f64, max_step: 
     runner.step_to(dmp, target);
 }
 
-/// Collects runner samples into a [`Rollout`].
+/// Collects runner samples into a [`Rollout`] (for [`Dmp::rollout_at_times`]; the uniform rollouts write
+/// their columns directly).
 ///
 /// Samples arrive as the runners' zero-padded state (length = the weight stride, a multiple of [`LANES`])
 /// and are staged as whole 8-lane chunks (one fixed-size copy per chunk instead of a `memcpy` call per
 /// vector); `finish` transposes them into the column-major matrices, one sequential column at a time into
 /// uninitialised storage (`Vec::extend` of an exact-size iterator: no zeroing pass, no capacity checks).
-/// Fourth pass: this replaced `extend_from_slice` of unpadded rows plus `DMatrix::from_fn` (≈ 260 k of the
-/// 1.6 M instructions of a 1000-step rollout; now ≈ 150 k; time unchanged within noise, docs/BENCHMARKS.md).
+/// (Fourth pass, when every rollout went through it: this replaced `extend_from_slice` of unpadded rows
+/// plus `DMatrix::from_fn`, ≈ 260 k → ≈ 150 k of 1.6 M instructions per 1000 samples.)
 pub(crate) struct RolloutWriter {
     dof: usize,
     /// Chunks of `LANES` per sample (`stride / LANES`).

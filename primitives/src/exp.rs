@@ -55,13 +55,13 @@ pub fn exp_nonpositive(x: f64) -> f64 {
     f64::from_bits(p.to_bits().wrapping_add(k_bits << 52))
 }
 
-/// `exp(x)` for the basis activations of a rollout or fit, `x ∈ [−64, 0]`, to a relative error of 1e−13
-/// (test `activation_exp_matches_libm`: measured 7.9e−14) — far below the 2e−9 by which the cutoff of
+/// `exp(x)` for the basis activations, `x ∈ [−64, 0]`, to a relative error below 1e−13 (test
+/// `activation_exp_matches_libm`: measured 7.9e−14, asserted < 2e−13) — far below the 2e−9 by which the cutoff of
 /// [`crate::basis`] already truncates the activations — in ≈ 25 instead of ≈ 35 operations: the
 /// polynomial has degree 7 instead of 9 (Chebyshev fit of `(e^r − 1 − r)/r²`, `mpmath.chebyfit` at 50
 /// digits; relative error 7.4e−14), `ln 2` is one constant (`|k| ≤ 93` keeps its rounding below 1e−14
 /// in `r`) and there is no clamp. Fifth pass: the exponentials were half of a rollout's time.
-/// Arguments below −64 are not clamped: callers keep them within (a band's `m − e_i ≥ −20.3`).
+/// Arguments below −64 are not clamped: callers keep them within (a cutoff band's `m − e_i ≥ −20`).
 #[inline(always)]
 pub fn exp_activation(x: f64) -> f64 {
     const SHIFT: f64 = 6_755_399_441_055_744.0;

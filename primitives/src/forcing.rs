@@ -17,8 +17,9 @@
 use crate::dmp::Dmp;
 
 /// `f(x_k)` for every phase of `phases`, **column-major**: `out[j * n + k]` for DoF `j` and sample `k`
-/// (`n = phases.len()`), the layout of a [`crate::Rollout`]'s matrices. `phases` non-increasing in
-/// `[0, 1]` takes the function-by-function path; anything else is evaluated sample by sample.
+/// (`n = phases.len()`), the layout of a [`crate::Rollout`]'s matrices. Function by function when the basis
+/// gives a schedule of `phases` ([`crate::Basis`]'s `schedule`: non-increasing phases in `[0, 1]`, a
+/// unimodal basis, bands that only move up); anything else is evaluated sample by sample.
 pub(crate) fn forcing_along(dmp: &Dmp, phases: &[f64]) -> Vec<f64> {
     let (weights, stride) = dmp.padded_weights();
     let (basis, dof, n) = (dmp.basis(), dmp.dof(), phases.len());

@@ -3,7 +3,7 @@
 //! `κ τ_dmp ẋ = −α_x x` with `x(0) = 1` has the closed form `x(t) = exp(−α_x t / (κ τ_dmp))`, which is what
 //! this crate uses everywhere (no numerical integration of the phase, so the phase is exact to rounding and
 //! every DMP stepped with the same `t`, `κ`, `τ_dmp` and `α_x` sees bit-identical phase values). The
-//! exponential is an inlined table-driven one accurate to a couple of ulp (see `exp.rs`).
+//! exponential is an inlined, table-free one accurate to a couple of ulp (see `exp.rs`).
 
 use serde::{Deserialize, Serialize};
 

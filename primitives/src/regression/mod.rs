@@ -11,8 +11,9 @@
 //!   `ΦᵀΦ` is the same for every degree of freedom, so it is built and Cholesky-factored once and solved for
 //!   all DoF together. Much more accurate for the same number of basis functions.
 //!
-//! Both work on the sparse band of active basis functions per sample ([`crate::basis::Band`]), so the cost
-//! grows with samples × (active functions)², not samples × N².
+//! Both work on the sparse design by columns ([`Design`]: each function's run of samples within the
+//! cutoff band of [`crate::basis`]), so the cost grows with samples × (active functions)², not
+//! samples × N².
 
 pub mod lwr;
 pub mod ridge;
@@ -54,7 +55,8 @@ impl Default for Regression {
 /// columns built from it for the ridge fit; a fit's non-increasing phases now take a
 /// [`crate::basis::BandSchedule`] and the columns are filled directly, one function at a time.
 pub(crate) struct Design {
-    /// Per function: the first sample of its run (0 for a function no sample activates).
+    /// Per function: the first sample of its run (any sample for a function no sample activates: its run
+    /// is empty).
     start: Vec<usize>,
     /// Per function: offset of its run in `values` (run length = `offset[i+1] − offset[i]`).
     offset: Vec<usize>,
