@@ -22,13 +22,13 @@
 //!
 //! For unimodal exponents (always for [`Basis::new`], see `is_unimodal`) and phases in [0, 1], two ways to
 //! find it, which select the same functions and use the same exponential
-//! ([`crate::exp::exp_activation`]), so their results agree to rounding: at one phase (a control loop,
+//! (`exp::exp_activation`), so their results agree to rounding: at one phase (a control loop,
 //! [`Basis::activate_near`]) the exponents of a fixed window around the most active function, found from
 //! the previous one (a hint) or by bisection, cut to the band; along a whole non-increasing sequence of
-//! phases (a rollout's or a fit's, [`Basis::schedule`]) each function's run of samples, evaluated one
-//! function at a time ([`Basis::activations_along`]). Other bases and phases take a full scan of all
+//! phases (a rollout's or a fit's, `Basis::schedule`) each function's run of samples, evaluated one
+//! function at a time (`Basis::activations_along`). Other bases and phases take a full scan of all
 //! exponents: from the first to the last function within the cutoff (for exponents that are not
-//! unimodal that range may hold functions beyond it), with the clamped [`crate::exp::exp_nonpositive`].
+//! unimodal that range may hold functions beyond it), with the clamped `exp::exp_nonpositive`.
 
 use crate::error::{positive, PrimitivesError, Result};
 

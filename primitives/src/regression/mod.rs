@@ -11,7 +11,7 @@
 //!   `ΦᵀΦ` is the same for every degree of freedom, so it is built and Cholesky-factored once and solved for
 //!   all DoF together. Much more accurate for the same number of basis functions.
 //!
-//! Both work on the sparse design by columns ([`Design`]: each function's run of samples within the
+//! Both work on the sparse design by columns (`Design`: each function's run of samples within the
 //! cutoff band of [`crate::basis`]), so the cost grows with samples × (active functions)², not
 //! samples × N².
 
