@@ -161,6 +161,19 @@ pub struct Rollout {
 }
 
 impl Rollout {
+    /// Samples every `dt` from 0, at `phases`, from column-major `[positions, velocities, accelerations]`
+    /// (`dof` columns of `phases.len()` samples each).
+    fn uniform(dt: f64, phases: Vec<f64>, dof: usize, [y, yd, ydd]: [Vec<f64>; 3]) -> Self {
+        let n = phases.len();
+        Rollout {
+            times: (0..n).map(|k| k as f64 * dt).collect(),
+            phases,
+            positions: DMatrix::from_vec(n, dof, y),
+            velocities: DMatrix::from_vec(n, dof, yd),
+            accelerations: DMatrix::from_vec(n, dof, ydd),
+        }
+    }
+
     /// Number of samples.
     pub fn len(&self) -> usize {
         self.times.len()
@@ -524,13 +537,7 @@ impl Dmp {
                 accelerations[j * n + k + 1] = st.ydd[j];
             }
         }
-        Rollout {
-            times: (0..n).map(|k| k as f64 * dt).collect(),
-            phases,
-            positions: DMatrix::from_vec(n, dof, positions),
-            velocities: DMatrix::from_vec(n, dof, velocities),
-            accelerations: DMatrix::from_vec(n, dof, accelerations),
-        }
+        Rollout::uniform(dt, phases, dof, [positions, velocities, accelerations])
     }
 
     /// Steps of `dt` of `integrator` from 0 to `steps · dt` (the body of [`Dmp::rollout_with`]): what a
@@ -576,13 +583,7 @@ impl Dmp {
                 *v *= inv_t;
             }
         }
-        Rollout {
-            times: (0..n).map(|k| k as f64 * dt).collect(),
-            phases,
-            positions: DMatrix::from_vec(n, dof, positions),
-            velocities: DMatrix::from_vec(n, dof, velocities),
-            accelerations: DMatrix::from_vec(n, dof, accelerations),
-        }
+        Rollout::uniform(dt, phases, dof, [positions, velocities, accelerations])
     }
 
     /// Samples every `dt` seconds from 0 to `end_time` (may exceed `κ τ_dmp`) with steps of `dt` of the
