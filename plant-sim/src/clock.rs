@@ -162,6 +162,25 @@ impl RealtimeMonitor {
     }
 }
 
+/// Let this thread's timed waits end when asked, not up to 50 µs later (Linux's default timer slack for a
+/// normal thread, which lets the kernel batch wake-ups). The real-time loop sleeps until each period ends;
+/// the client's window for a command runs from the loop's wake-up that published the state to its next
+/// wake-up, so the variation of its lateness from one period to the next (up to the slack) is taken
+/// from, or added to, that window at random. Measured over 60 s runs (`--test realtime_run`, 4 pairs
+/// alternating on the 2-core VM): the loop's median wake-up lateness 70-80 µs with the default slack,
+/// 20-30 µs with 1 ns (docs/BENCHMARKS.md, "Timer slack").
+#[cfg(target_os = "linux")]
+pub fn precise_timers() {
+    // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread.
+    let r = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
+    if r != 0 {
+        tracing::warn!("could not set the control thread's timer slack: {}", std::io::Error::last_os_error());
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+pub fn precise_timers() {}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,7 +11,9 @@
 //! - [`dynamics_cli`]: `plant-sim dynamics`, the model's dynamics over JSON lines;
 //! - [`clock`] and [`node`]: the zenoh wiring — lockstep and real-time clocks, watchdog, the robot keys;
 //! - [`conformance`]: `plant-sim conformance`, a check of any robot endpoint on the bus;
-//! - [`human`]: the simulated human demonstrator (`plant-sim human`) and the teaching scenarios.
+//! - [`human`]: the simulated human demonstrator (`plant-sim human`) and the teaching scenarios;
+//! - [`host_floor`]: `plant-sim host-floor`, what this machine allows a real-time loop between two
+//!   processes (a bare loopback echo, no zenoh), to read the real-time figures against.
 
 pub mod clock;
 pub mod conformance;
@@ -19,6 +21,7 @@ pub mod controller;
 pub mod dynamics;
 pub mod dynamics_cli;
 pub mod error;
+pub mod host_floor;
 pub mod human;
 pub mod model;
 pub mod node;

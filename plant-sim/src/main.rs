@@ -31,6 +31,26 @@ enum Command {
     /// The simulated human demonstrator: serve reach/sim/{robot}/human/** until Ctrl-C (or `generate` a
     /// scenario library).
     Human(HumanArgs),
+    /// Measure what this machine allows a real-time loop between two processes: the plant's schedule
+    /// answered by a bare loopback echo in a second process (no zenoh). Read `--clock realtime` figures
+    /// against it.
+    HostFloor(HostFloorArgs),
+}
+
+#[derive(clap::Args)]
+struct HostFloorArgs {
+    /// How long to measure [s].
+    #[arg(long, default_value_t = 60.0, value_name = "S")]
+    seconds: f64,
+    /// The control period [ms] (the plant's is 1 ms).
+    #[arg(long, default_value_t = 1.0, value_name = "MS")]
+    period_ms: f64,
+    /// Print the report as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Internal: be the echo process, connecting to this address.
+    #[arg(long, hide = true, value_name = "ADDR")]
+    echo: Option<std::net::SocketAddr>,
 }
 
 #[derive(clap::Args)]
@@ -106,6 +126,40 @@ fn positive_ms(name: &str, ms: f64) -> anyhow::Result<Duration> {
     Ok(Duration::from_secs_f64(ms / 1e3))
 }
 
+fn host_floor(args: &HostFloorArgs) -> anyhow::Result<()> {
+    if let Some(addr) = args.echo {
+        return plant_sim::host_floor::echo(addr).context("echo");
+    }
+    let period = positive_ms("period-ms", args.period_ms)?;
+    anyhow::ensure!(
+        args.seconds.is_finite() && args.seconds > 0.0,
+        "--seconds must be a positive number, got {}",
+        args.seconds
+    );
+    let periods = (args.seconds / period.as_secs_f64()).round().max(1.0) as u64;
+    let listener = std::net::TcpListener::bind("127.0.0.1:0").context("bind a loopback port")?;
+    let addr = listener.local_addr()?;
+    let exe = std::env::current_exe().context("locate plant-sim for the echo process")?;
+    let mut peer = std::process::Command::new(exe)
+        .args(["host-floor", "--echo", &addr.to_string()])
+        .spawn()
+        .context("start the echo process")?;
+    let options = plant_sim::host_floor::FloorOptions { period, periods };
+    let report = plant_sim::host_floor::measure(&listener, &options);
+    // The echo ends when the loop's connection closes; kill it if the loop never got one.
+    if report.is_err() {
+        let _ = peer.kill();
+    }
+    let _ = peer.wait();
+    let report = report.context("host-floor loop")?;
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        println!("{report}");
+    }
+    Ok(())
+}
+
 #[tokio::main]
 async fn main() -> anyhow::Result<()> {
     protocol::cli::init_tracing();
@@ -165,6 +219,9 @@ async fn main() -> anyhow::Result<()> {
                 plant_sim::human::node::serve(session, keys, options, ctrl_c).await
             }
         },
+        Command::HostFloor(args) => {
+            tokio::task::spawn_blocking(move || host_floor(&args)).await.context("host-floor thread")?
+        }
         Command::Conformance(args) => {
             let keys = args.zenoh.keys()?;
             let session = protocol::session::open(&args.zenoh).await?;
