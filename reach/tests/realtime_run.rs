@@ -11,8 +11,10 @@
 //!
 //! So the test guards against regressions (a loop that stalls, a client that blocks: a client that misses
 //! every other period shows 50 %) with a bound of 20 % (1.75x the 11.4 % of a noisy minute seen before
-//! the floor was measured) when the host floor is at most 0.5 % (10x its quiet figures). On a host worse
-//! than that no loop can be judged against a target, and only a loop that stops answering (> 80 %) fails.
+//! the floor was measured) when the host floor is within the issue's own 0.1 %. A host that misses more
+//! than that with a bare echo cannot judge a loop against the target, and it can be far worse for reach
+//! in the next minute (floor 0.465 % → reach 37.6 %, and floor 1.455 % → reach 0.206 %, back to back): there
+//! only a loop that stops answering (> 80 %; the worst stolen minute seen gave 57.9 %) fails.
 //! `.config/nextest.toml` retries this test twice, so only a failure in three separate minutes fails the
 //! run.
 
@@ -35,8 +37,8 @@ const DURATION: f64 = 60.0;
 const STALE_BOUND: f64 = 0.20;
 /// The same on a host whose floor is above [`QUIET_HOST_FLOOR`]: only a loop that stops answering fails.
 const STALE_BOUND_NOISY_HOST: f64 = 0.80;
-/// The host floor (stale fraction of a bare echo) up to which the host counts as quiet.
-const QUIET_HOST_FLOOR: f64 = 0.005;
+/// The host floor (stale fraction of a bare echo) up to which the host counts as quiet: the target.
+const QUIET_HOST_FLOOR: f64 = 0.001;
 /// How long the host floor is measured before the run [s].
 const FLOOR_SECONDS: f64 = 20.0;
 
