@@ -5,9 +5,9 @@
 //! The issue asks ≤ 0.1 % of the periods. It is not met on the 2-core development VM, whose own floor
 //! moves with the hypervisor: right before the run the test measures it with `plant-sim host-floor` (the
 //! same schedule answered by a bare loopback echo in a second process, no zenoh) and prints both. Measured
-//! (docs/BENCHMARKS.md, "Host floor"): in quiet minutes the floor is 0.02-0.05 % and reach 0.2-0.6 %; in
-//! minutes when the hypervisor steals 10-30 % of the CPU time the floor itself is 0.9-2.9 % and reach
-//! 44-57 %.
+//! (docs/BENCHMARKS.md, "Host floor"): in quiet minutes the floor is 0.015-0.02 % and reach 0.2-0.6 %; in
+//! the hours when the hypervisor steals 8-30 % of the CPU time the floor itself is 0.5-2.9 % and reach
+//! mostly 16-57 %.
 //!
 //! So the test guards against regressions (a loop that stalls, a client that blocks: a client that misses
 //! every other period shows 50 %) with a bound of 20 % (1.75x the 11.4 % of a noisy minute seen before
