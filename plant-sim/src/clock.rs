@@ -162,6 +162,10 @@ impl RealtimeMonitor {
     }
 }
 
+/// How many periods a real-time loop may fall behind before it restarts its schedule from now instead of
+/// bursting through the missed periods (after a stall: the machine suspended, a stolen vCPU).
+pub const RESYNC_AFTER_PERIODS: u32 = 10;
+
 /// Let this thread's timed waits end when asked, not up to 50 µs later (Linux's default timer slack for a
 /// normal thread, which lets the kernel batch wake-ups). The real-time loop sleeps until each period ends;
 /// the client's window for a command runs from the loop's wake-up that published the state to its next
@@ -174,7 +178,7 @@ pub fn precise_timers() {
     // SAFETY: PR_SET_TIMERSLACK takes a plain integer and affects only the calling thread.
     let r = unsafe { libc::prctl(libc::PR_SET_TIMERSLACK, 1 as libc::c_ulong, 0, 0, 0) };
     if r != 0 {
-        tracing::warn!("could not set the control thread's timer slack: {}", std::io::Error::last_os_error());
+        tracing::warn!("could not set this thread's timer slack: {}", std::io::Error::last_os_error());
     }
 }
 

@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 use protocol::msg::robot::LatencySummary;
 use serde::{Deserialize, Serialize};
 
-use crate::clock::{precise_timers, LatencyHistogram};
+use crate::clock::{precise_timers, LatencyHistogram, RESYNC_AFTER_PERIODS};
 
 /// How long [`measure`] waits for the echo process to connect.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
@@ -138,8 +138,8 @@ pub fn measure(listener: &TcpListener, options: &FloorOptions) -> io::Result<Flo
         let woke = Instant::now();
         wake_lateness.record(woke.saturating_duration_since(next));
         next += period;
-        // The plant's rule after a stall: restart the schedule instead of bursting.
-        if woke > next + 10 * period {
+        // The plant's rule after a stall.
+        if woke > next + RESYNC_AFTER_PERIODS * period {
             next = woke + period;
         }
     }

@@ -21,6 +21,7 @@ use protocol::Keys;
 
 use crate::clock::{
     mode_is_commanded, precise_timers, seq_verdict, LatencyHistogram, RealtimeMonitor, SeqVerdict,
+    RESYNC_AFTER_PERIODS,
 };
 use crate::plant::Plant;
 
@@ -420,7 +421,7 @@ impl ControlLoop {
             next += period;
             // After a stall (e.g. the machine was suspended) restart the schedule instead of bursting.
             let now = Instant::now();
-            if now > next + 10 * period {
+            if now > next + RESYNC_AFTER_PERIODS * period {
                 tracing::warn!("control loop fell {:?} behind; resynchronising", now - next);
                 next = now + period;
             }
