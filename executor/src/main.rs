@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use executor::node::{self, NodeOptions};
+use protocol::realtime::RealtimeArgs;
 use protocol::CommonArgs;
 
 #[derive(Parser)]
@@ -38,12 +39,22 @@ struct RunArgs {
     /// Rate of the live tracking stream [Hz]; 0 turns it off.
     #[arg(long, default_value_t = 100.0, value_name = "HZ")]
     live_rate: f64,
+    /// For a robot on the wall clock (a real arm, `plant-sim run --clock realtime`).
+    #[command(flatten)]
+    realtime: RealtimeArgs,
 }
 
-#[tokio::main]
-async fn main() -> anyhow::Result<()> {
+fn main() -> anyhow::Result<()> {
     protocol::cli::init_tracing();
     let Command::Run(args) = Cli::parse().command;
+    // Before any other thread exists, so that every thread (zenoh's among them) inherits it.
+    args.realtime.apply();
+    tokio::runtime::Runtime::new()
+        .map_err(|e| anyhow::anyhow!("start the tokio runtime: {e}"))?
+        .block_on(run(args))
+}
+
+async fn run(args: RunArgs) -> anyhow::Result<()> {
     anyhow::ensure!(
         args.connect_timeout.is_finite() && args.connect_timeout > 0.0,
         "--connect-timeout must be a positive number of seconds, got {}",

@@ -11,12 +11,15 @@
 //! reach's loop adds zenoh's reactor threads, decoding and the executor's work. It is what the real-time
 //! figures of `docs/BENCHMARKS.md` are read against. On a virtual machine the floor follows the
 //! hypervisor, so the CPU time it stole from the guest meanwhile is reported too (Linux, `/proc/stat`).
+//! With `--rt-priority` both processes run under `SCHED_FIFO` (the echo inherits it), for the floor of
+//! `plant-sim run --rt-priority` and `executor run --rt-priority`.
 
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
 use std::time::{Duration, Instant};
 
 use protocol::msg::robot::LatencySummary;
+use protocol::realtime::Scheduling;
 use serde::{Deserialize, Serialize};
 
 use crate::clock::{precise_timers, LatencyHistogram, RESYNC_AFTER_PERIODS};
@@ -49,6 +52,8 @@ pub struct FloorReport {
     pub cpu_steal: Option<f64>,
     /// CPU time spent running anything (user, system, interrupts), as a fraction of all CPU time.
     pub cpu_busy: Option<f64>,
+    /// How the loop (and the echo, which inherits it) was scheduled (`--rt-priority`).
+    pub scheduling: Scheduling,
 }
 
 impl FloorReport {
@@ -70,9 +75,10 @@ impl std::fmt::Display for FloorReport {
         };
         write!(
             f,
-            "{} periods of {:.0} µs between two processes over loopback TCP (no zenoh): {} without their echo in time ({:.3} %); round trip {}; wake-up lateness {}",
+            "{} periods of {:.0} µs between two processes over loopback TCP (no zenoh) at {}: {} without their echo in time ({:.3} %); round trip {}; wake-up lateness {}",
             self.periods,
             self.period_us,
+            self.scheduling,
             self.stale,
             100.0 * self.stale_fraction(),
             us(&self.round_trip),
@@ -161,6 +167,7 @@ pub fn measure(listener: &TcpListener, options: &FloorOptions) -> io::Result<Flo
         wake_lateness: wake_lateness.summary(),
         cpu_steal,
         cpu_busy,
+        scheduling: protocol::realtime::current(),
     })
 }
 

@@ -11,6 +11,7 @@ use plant_sim::node::{self, NodeOptions};
 use plant_sim::plant::Plant;
 use plant_sim::PlantArgs;
 use protocol::msg::robot::ClockMode;
+use protocol::realtime::RealtimeArgs;
 use protocol::CommonArgs;
 
 #[derive(Parser)]
@@ -48,6 +49,8 @@ struct HostFloorArgs {
     /// Print the report as JSON.
     #[arg(long)]
     json: bool,
+    #[command(flatten)]
+    realtime: RealtimeArgs,
     /// Internal: be the echo process, connecting to this address.
     #[arg(long, hide = true, value_name = "ADDR")]
     echo: Option<std::net::SocketAddr>,
@@ -98,6 +101,8 @@ struct RunArgs {
     /// Lockstep: republish the current state this often while waiting for a command [ms].
     #[arg(long, default_value_t = 50.0, value_name = "MS")]
     republish_ms: f64,
+    #[command(flatten)]
+    realtime: RealtimeArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -160,10 +165,28 @@ fn host_floor(args: &HostFloorArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-#[tokio::main]
-async fn main() -> anyhow::Result<()> {
+fn main() -> anyhow::Result<()> {
     protocol::cli::init_tracing();
-    match Cli::parse().command {
+    let cli = Cli::parse();
+    // Real-time scheduling before any other thread exists, so that every thread inherits it.
+    match &cli.command {
+        Command::Run(args) => {
+            anyhow::ensure!(
+                args.realtime.rt_priority.is_none() || matches!(args.clock, Clock::Realtime),
+                "--rt-priority needs --clock realtime: in lockstep the plant waits for each command and has no deadline to keep"
+            );
+            args.realtime.apply();
+        }
+        Command::HostFloor(args) => {
+            args.realtime.apply();
+        }
+        _ => {}
+    }
+    tokio::runtime::Runtime::new().context("start the tokio runtime")?.block_on(run(cli))
+}
+
+async fn run(cli: Cli) -> anyhow::Result<()> {
+    match cli.command {
         Command::Run(args) => {
             let (model, settings) = args.plant.to_settings()?;
             let plant = Plant::new(model, settings)?;

@@ -8,7 +8,8 @@
 //! - [`session`] and [`cli`]: the session setup and flag set every binary shares, liveliness tokens, and a
 //!   loopback-only session for tests;
 //! - [`query`]: request/reply with JSON bodies and the shared error convention;
-//! - [`robot_client`]: the synchronous client of the robot keys every stage uses.
+//! - [`robot_client`]: the synchronous client of the robot keys every stage uses;
+//! - [`realtime`]: `--rt-priority`, real-time scheduling for the processes on the control path.
 //!
 //! `docs/protocol.md` documents every key, payload and schema.
 
@@ -18,6 +19,7 @@ pub mod error;
 pub mod keys;
 pub mod msg;
 pub mod query;
+pub mod realtime;
 pub mod recording;
 pub mod robot_client;
 pub mod session;

@@ -37,6 +37,11 @@ struct WorldArgs {
     /// Run the robot on the wall clock at 1 kHz instead of lockstep.
     #[arg(long)]
     realtime: bool,
+    /// With --realtime: run plant-sim and the executor under SCHED_FIFO at this priority, as a real
+    /// robot's control processes run (they warn and run at normal priority where the OS refuses it);
+    /// 0: normal priority. See docs/BENCHMARKS.md, "Real-time priority".
+    #[arg(long, default_value_t = 50, value_name = "0-99", value_parser = clap::value_parser!(u8).range(0..=99))]
+    rt_priority: u8,
     /// Also start the Rerun monitor: `spawn` (a viewer, the `rerun` binary of `pip install
     /// rerun-sdk==0.36.3`), `connect` (a running viewer on this machine) or FILE.rrd. Build it first:
     /// `cargo build --release -p monitor`.
@@ -129,8 +134,14 @@ impl ProgressLine {
 
 async fn start(args: &WorldArgs) -> anyhow::Result<World> {
     let mut plant_args = vec![];
+    let mut executor_args = vec![];
     if args.realtime {
         plant_args.extend(["--clock".to_string(), "realtime".to_string()]);
+        if args.rt_priority > 0 {
+            let priority = ["--rt-priority".to_string(), args.rt_priority.to_string()];
+            plant_args.extend(priority.clone());
+            executor_args.extend(priority);
+        }
     }
     if let Some(d) = &args.log_dir {
         std::fs::create_dir_all(d)?;
@@ -144,6 +155,7 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
     let options = WorldOptions {
         data_dir: args.data_dir.clone(),
         plant_args,
+        executor_args,
         listen: args.router.is_none().then(|| args.listen.clone()),
         monitor,
         launch: Launch { log_dir: args.log_dir.clone(), network, ..Launch::default() },

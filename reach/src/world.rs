@@ -33,6 +33,8 @@ pub struct WorldOptions {
     pub data_dir: PathBuf,
     /// Extra flags of `plant-sim run` (e.g. `--clock realtime`).
     pub plant_args: Vec<String>,
+    /// Extra flags of `executor run` (e.g. `--rt-priority 50`).
+    pub executor_args: Vec<String>,
     /// Seed of the simulated human.
     pub human_seed: u64,
     /// Also listen on this endpoint in this process (so that clients can attach), e.g. tcp/127.0.0.1:7447.
@@ -49,6 +51,7 @@ impl Default for WorldOptions {
         Self {
             data_dir: PathBuf::from("reach-data"),
             plant_args: vec![],
+            executor_args: vec![],
             human_seed: 7,
             listen: None,
             monitor: None,
@@ -94,10 +97,12 @@ impl World {
             &["run", "--data-dir", &data],
             &[plant.endpoint.clone(), database.endpoint.clone(), human.endpoint.clone()],
         )?;
+        let mut executor_args = vec!["run", "--data-dir", &data];
+        executor_args.extend(o.executor_args.iter().map(String::as_str));
         let executor = l.start(
             "executor",
             "executor",
-            &["run", "--data-dir", &data],
+            &executor_args,
             &[plant.endpoint.clone(), database.endpoint.clone(), recorder.endpoint.clone()],
         )?;
         let planner = l.start(

@@ -7,7 +7,9 @@
 //! same schedule answered by a bare loopback echo in a second process, no zenoh) and prints both. Measured
 //! (docs/BENCHMARKS.md, "Host floor"): in quiet minutes the floor is 0.015-0.02 % and reach 0.2-0.6 %; in
 //! the hours when the hypervisor steals 8-30 % of the CPU time the floor itself is 0.5-2.9 % and reach
-//! mostly 16-57 %.
+//! mostly 16-57 %. Every process of the loop (the floor's two, the robot, the executor) runs under
+//! SCHED_FIFO, as `reach --realtime` runs them ("Real-time priority": in quiet minutes floor 0.010-0.015 %,
+//! reach 0.17-0.27 %; at normal priority the same hour 0.075-0.115 % and 0.29-0.38 %).
 //!
 //! So the test guards against regressions (a loop that stalls, a client that blocks: a client that misses
 //! every other period shows 50 %) with a bound of 20 % (1.75x the 11.4 % of a noisy minute seen before
@@ -41,12 +43,15 @@ const STALE_BOUND_NOISY_HOST: f64 = 0.80;
 const QUIET_HOST_FLOOR: f64 = 0.001;
 /// How long the host floor is measured before the run [s].
 const FLOOR_SECONDS: f64 = 20.0;
+/// The robot, the executor and the floor's two processes run under SCHED_FIFO at this priority, as
+/// `reach --realtime` runs them (where the OS refuses, they run at normal priority: the floor says which).
+const RT_PRIORITY: &str = "50";
 
 /// `plant-sim host-floor` for [`FLOOR_SECONDS`], from the binaries the stages run.
 fn host_floor() -> FloorReport {
     let exe = reach::stages::binary("plant-sim").unwrap();
     let out = std::process::Command::new(exe)
-        .args(["host-floor", "--json", "--seconds", &FLOOR_SECONDS.to_string()])
+        .args(["host-floor", "--json", "--seconds", &FLOOR_SECONDS.to_string(), "--rt-priority", RT_PRIORITY])
         .output()
         .unwrap();
     assert!(out.status.success(), "host-floor: {}", String::from_utf8_lossy(&out.stderr));
@@ -66,7 +71,11 @@ async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
     eprintln!("host floor: {floor}");
     // A 200 ms watchdog (default 20 ms): this test measures timing; one stall must show in the
     // statistics, not end the run (the watchdog itself is tested by `plant-sim conformance`).
-    let (world, _data) = support::world(&["--clock", "realtime", "--watchdog-ms", "200"]).await;
+    let (world, _data) = support::world_with(
+        &["--clock", "realtime", "--watchdog-ms", "200", "--rt-priority", RT_PRIORITY],
+        &["--rt-priority", RT_PRIORITY],
+    )
+    .await;
     // A slow 60 s reach of every joint (minimum jerk), as a kinematic CMP.
     let (a, b) = ([-0.5, 0.4, 0.0, -1.4, 0.0, 0.6, 0.0], [0.5, 0.9, 0.3, -0.8, 0.3, 0.9, 0.3]);
     support::store_minimum_jerk(&world, "slow-minute", &a, &b, DURATION, 1200).await;

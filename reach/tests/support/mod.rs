@@ -12,10 +12,16 @@ use reach::world::{World, WorldOptions};
 /// Every stage, run from the workspace root with its data in a fresh temporary directory (kept alive by
 /// the returned guard); `plant_args` are extra flags of `plant-sim run`.
 pub async fn world(plant_args: &[&str]) -> (World, tempfile::TempDir) {
+    world_with(plant_args, &[]).await
+}
+
+/// [`world`], with extra flags of `executor run` too.
+pub async fn world_with(plant_args: &[&str], executor_args: &[&str]) -> (World, tempfile::TempDir) {
     let data = tempfile::tempdir().unwrap();
     let options = WorldOptions {
         data_dir: data.path().to_path_buf(),
         plant_args: plant_args.iter().map(|s| s.to_string()).collect(),
+        executor_args: executor_args.iter().map(|s| s.to_string()).collect(),
         launch: Launch { dir: workspace_root(), ..Launch::default() },
         ..WorldOptions::default()
     };
