@@ -11,7 +11,7 @@
 //!
 //! Measured (docs/BENCHMARKS.md, "Real-time priority"), 60 s at 1 kHz on the 2-core VM in quiet minutes:
 //! a bare two-process echo (`plant-sim host-floor`) misses 0.075-0.115 % of its periods at normal priority
-//! and 0.010-0.065 % under `SCHED_FIFO`; plant-sim with the executor 0.29-0.38 % and 0.17-0.27 %.
+//! and 0.010-0.015 % under `SCHED_FIFO`; plant-sim with the executor 0.29-0.38 % and 0.17-0.27 %.
 
 /// The flag of the processes that can run under real-time scheduling.
 #[derive(clap::Args, Clone, Debug, Default)]
