@@ -7,6 +7,7 @@ use std::time::Duration;
 use clap::{Parser, Subcommand};
 use executor::node::{self, NodeOptions};
 use protocol::realtime::RealtimeArgs;
+use protocol::session::ControlLinkArgs;
 use protocol::CommonArgs;
 
 #[derive(Parser)]
@@ -42,6 +43,8 @@ struct RunArgs {
     /// For a robot on the wall clock (a real arm, `plant-sim run --clock realtime`).
     #[command(flatten)]
     realtime: RealtimeArgs,
+    #[command(flatten)]
+    link: ControlLinkArgs,
 }
 
 fn main() -> anyhow::Result<()> {
@@ -61,7 +64,7 @@ async fn run(args: RunArgs) -> anyhow::Result<()> {
         args.connect_timeout
     );
     let keys = args.zenoh.keys()?;
-    let session = protocol::session::open(&args.zenoh).await?;
+    let session = protocol::session::open_control_link(&args.zenoh, args.link).await?;
     let options = NodeOptions {
         data_dir: args.data_dir,
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),

@@ -14,7 +14,7 @@ fn run_help_lists_the_flags_a_deployment_sets() {
     let out = executor(&["run", "--help"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let help = String::from_utf8_lossy(&out.stdout);
-    for flag in ["--data-dir", "--connect", "--live-rate", "--rt-priority"] {
+    for flag in ["--data-dir", "--connect", "--live-rate", "--rt-priority", "--low-latency-link"] {
         assert!(help.contains(flag), "`executor run --help` does not mention {flag}:\n{help}");
     }
 }

@@ -12,6 +12,7 @@ use plant_sim::plant::Plant;
 use plant_sim::PlantArgs;
 use protocol::msg::robot::ClockMode;
 use protocol::realtime::RealtimeArgs;
+use protocol::session::ControlLinkArgs;
 use protocol::CommonArgs;
 
 #[derive(Parser)]
@@ -103,6 +104,8 @@ struct RunArgs {
     republish_ms: f64,
     #[command(flatten)]
     realtime: RealtimeArgs,
+    #[command(flatten)]
+    link: ControlLinkArgs,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -199,8 +202,9 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                 watchdog_timeout: positive_ms("watchdog-ms", args.watchdog_ms)?,
                 republish_interval: positive_ms("republish-ms", args.republish_ms)?,
                 instance: keys.robot().to_string(),
+                low_latency_link: args.link.low_latency_link,
             };
-            let session = protocol::session::open(&args.zenoh).await?;
+            let session = protocol::session::open_control_link(&args.zenoh, args.link).await?;
             let ctrl_c = protocol::cli::ctrl_c();
             node::serve(session, keys, plant, options, ctrl_c).await?;
             Ok(())

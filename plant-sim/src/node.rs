@@ -13,7 +13,7 @@ use protocol::msg::robot::{
 };
 use protocol::msg::ErrorReply;
 use protocol::query::{query_body, reply_error, reply_json};
-use protocol::session::{declare_alive, declare_control_publisher};
+use protocol::session::{declare_alive, declare_control_publisher, LOW_LATENCY_MAX_MESSAGE};
 use protocol::zenoh::bytes::{Encoding, ZBytes};
 use protocol::zenoh::pubsub::Publisher;
 use protocol::zenoh::{Session, Wait};
@@ -36,6 +36,9 @@ pub struct NodeOptions {
     pub republish_interval: Duration,
     /// Instance name in the liveliness token `reach/alive/plant-sim/{instance}`.
     pub instance: String,
+    /// The session asks for zenoh's low-latency transport (`--low-latency-link`), whose links carry no
+    /// message over [`LOW_LATENCY_MAX_MESSAGE`]: the robot's info must fit.
+    pub low_latency_link: bool,
 }
 
 impl Default for NodeOptions {
@@ -45,6 +48,7 @@ impl Default for NodeOptions {
             watchdog_timeout: Duration::from_millis(20),
             republish_interval: Duration::from_millis(50),
             instance: protocol::keys::DEFAULT_ROBOT.into(),
+            low_latency_link: false,
         }
     }
 }
@@ -71,6 +75,15 @@ pub async fn serve(
 ) -> anyhow::Result<Plant> {
     let (tx, rx) = mpsc::channel::<Event>();
     let info = plant.robot_info(keys.robot(), options.clock, options.watchdog_timeout.as_secs_f64());
+    if options.low_latency_link {
+        // The info reply is the one large message the robot sends; past the limit the executor's end
+        // of a low-latency link would drop the link, so refuse here, where the cause is known.
+        let size = serde_json::to_vec(&info)?.len();
+        anyhow::ensure!(
+            size <= LOW_LATENCY_MAX_MESSAGE,
+            "--low-latency-link: the robot's info ({size} bytes, most of it the URDF) is larger than a low-latency link carries ({LOW_LATENCY_MAX_MESSAGE} bytes); run without --low-latency-link, or strip the URDF (comments, unused elements)"
+        );
+    }
     let lockstep = options.clock == ClockMode::Lockstep;
     let state_pub =
         declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;

@@ -45,6 +45,43 @@ pub async fn open(args: &CommonArgs) -> Result<Session, ProtocolError> {
     zenoh::open(config).await.map_err(ProtocolError::from)
 }
 
+/// The largest message reach sends across a low-latency link (see [`ControlLinkArgs`]). zenoh's
+/// low-latency transport does not fragment: a message must fit one batch, whose size is the smaller of
+/// the two ends' link MTUs (on TCP at most 64 KiB; 48 KiB between two processes on loopback here), and a
+/// larger one makes the receiver drop the link. Half of that leaves room for zenoh's headers.
+pub const LOW_LATENCY_MAX_MESSAGE: usize = 32 * 1024;
+
+/// The flag of the two processes at the ends of the 1 kHz control link: the robot and the executor.
+#[derive(clap::Args, Clone, Copy, Debug, Default)]
+pub struct ControlLinkArgs {
+    /// Use zenoh's low-latency transport on the link to a peer that asks for it too (give it to the robot
+    /// and the executor): a sample is written to the socket by the thread that publishes it, instead of
+    /// waiting in a queue for a transmit thread — one thread wake-up less per message, and no drop or
+    /// 1 ms wait when that thread is late. Links to other peers keep zenoh's default transport. Costs:
+    /// this process's links carry no priorities, and a link between two low-latency peers carries no
+    /// message over 32 KiB (the robot refuses to start if its info is larger).
+    #[arg(long)]
+    pub low_latency_link: bool,
+}
+
+impl ControlLinkArgs {
+    /// Turn `config` into a low-latency one if the flag is given (zenoh requires QoS off with it).
+    pub fn apply(&self, config: &mut Config) -> Result<(), ProtocolError> {
+        if self.low_latency_link {
+            insert(config, "transport/unicast/lowlatency", "true")?;
+            insert(config, "transport/unicast/qos/enabled", "false")?;
+        }
+        Ok(())
+    }
+}
+
+/// Open the session of a process on the control link: [`open`], with [`ControlLinkArgs`] applied.
+pub async fn open_control_link(args: &CommonArgs, link: ControlLinkArgs) -> Result<Session, ProtocolError> {
+    let mut config = zenoh_config(args)?;
+    link.apply(&mut config)?;
+    zenoh::open(config).await.map_err(ProtocolError::from)
+}
+
 /// A loopback-only peer configuration for tests: multicast scouting off, listening on `listen`
 /// (`tcp/127.0.0.1:0` when None: an ephemeral port) and connecting to `connect`.
 pub fn loopback_config(listen: Option<&str>, connect: &[String]) -> Config {
@@ -167,6 +204,55 @@ pub fn declare_control_publisher(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A sample of `size` bytes from `from` reaches a subscriber of `to`, intact.
+    async fn delivers(from: &Session, to: &Session, key: &'static str, size: usize) {
+        use zenoh::Wait;
+        let payload: Vec<u8> = (0..size).map(|i| (i % 251) as u8).collect();
+        let sub = to.declare_subscriber(key).await.unwrap();
+        let publisher = from.declare_publisher(key).await.unwrap();
+        let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
+        loop {
+            publisher.put(payload.clone()).wait().unwrap();
+            if let Ok(Ok(s)) = tokio::time::timeout(Duration::from_millis(200), sub.recv_async()).await {
+                assert!(s.payload().to_bytes().as_ref() == payload.as_slice(), "{key}: payload changed");
+                return;
+            }
+            assert!(tokio::time::Instant::now() < deadline, "nothing on {key} within 10 s");
+        }
+    }
+
+    fn low_latency(held: Option<&LoopbackEndpoint>, connect: &[String]) -> Config {
+        let mut config = loopback_config(held.map(|h| h.as_str()), connect);
+        ControlLinkArgs { low_latency_link: true }.apply(&mut config).unwrap();
+        config
+    }
+
+    #[test]
+    fn the_low_latency_flag_sets_zenohs_transport_and_turns_qos_off() {
+        let mut config = loopback_config(None, &[]);
+        ControlLinkArgs::default().apply(&mut config).unwrap();
+        assert_eq!(config.get_json("transport/unicast/lowlatency").unwrap(), "false");
+        ControlLinkArgs { low_latency_link: true }.apply(&mut config).unwrap();
+        assert_eq!(config.get_json("transport/unicast/lowlatency").unwrap(), "true");
+        assert_eq!(config.get_json("transport/unicast/qos/enabled").unwrap(), "false");
+    }
+
+    /// Two low-latency peers talk over a low-latency link (messages up to [`LOW_LATENCY_MAX_MESSAGE`]);
+    /// a low-latency peer and a default one (the executor and the database) talk over zenoh's default
+    /// transport, which the link falls back to when one end does not ask for low latency: there a 4 MB
+    /// message (a run's upload) crosses in both directions, fragmented as usual.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn low_latency_peers_talk_to_each_other_and_to_default_peers() {
+        let held = LoopbackEndpoint::reserve().unwrap();
+        let robot = zenoh::open(low_latency(Some(&held), &[])).await.unwrap();
+        let executor = zenoh::open(low_latency(None, &[held.to_string()])).await.unwrap();
+        let database = open_loopback(None, &[held.to_string()]).await.unwrap();
+        delivers(&robot, &executor, "test/ll/state", 500).await;
+        delivers(&executor, &robot, "test/ll/command", LOW_LATENCY_MAX_MESSAGE).await;
+        delivers(&robot, &database, "test/ll/to-default", 4 << 20).await;
+        delivers(&database, &robot, "test/ll/from-default", 4 << 20).await;
+    }
 
     #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
     async fn a_reserved_port_is_zenohs_to_listen_on_and_nobody_elses() {

@@ -42,6 +42,10 @@ struct WorldArgs {
     /// 0: normal priority. See docs/BENCHMARKS.md, "Real-time priority".
     #[arg(long, default_value_t = 50, value_name = "0-99", value_parser = clap::value_parser!(u8).range(0..=99))]
     rt_priority: u8,
+    /// With --realtime: keep zenoh's default transport between the robot and the executor instead of
+    /// its low-latency one (`--low-latency-link` of both; docs/BENCHMARKS.md, "Low-latency link").
+    #[arg(long)]
+    default_transport: bool,
     /// Also start the Rerun monitor: `spawn` (a viewer, the `rerun` binary of `pip install
     /// rerun-sdk==0.36.3`), `connect` (a running viewer on this machine) or FILE.rrd. Build it first:
     /// `cargo build --release -p monitor`.
@@ -141,6 +145,10 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
             let priority = ["--rt-priority".to_string(), args.rt_priority.to_string()];
             plant_args.extend(priority.clone());
             executor_args.extend(priority);
+        }
+        if !args.default_transport {
+            plant_args.push("--low-latency-link".to_string());
+            executor_args.push("--low-latency-link".to_string());
         }
     }
     if let Some(d) = &args.log_dir {

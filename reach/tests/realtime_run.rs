@@ -19,6 +19,10 @@
 //! only a loop that stops answering (> 80 %; the worst stolen minute seen gave 57.9 %) fails.
 //! `.config/nextest.toml` retries this test twice, so only a failure in three separate minutes fails the
 //! run.
+//!
+//! The robot and the executor also talk over zenoh's low-latency transport (`--low-latency-link`, as
+//! `reach --realtime` starts them; docs/BENCHMARKS.md, "Low-latency link"), so this test is also the one
+//! that runs a whole CMP over such a link.
 
 mod support;
 
@@ -72,8 +76,8 @@ async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
     // A 200 ms watchdog (default 20 ms): this test measures timing; one stall must show in the
     // statistics, not end the run (the watchdog itself is tested by `plant-sim conformance`).
     let (world, _data) = support::world_with(
-        &["--clock", "realtime", "--watchdog-ms", "200", "--rt-priority", RT_PRIORITY],
-        &["--rt-priority", RT_PRIORITY],
+        &["--clock", "realtime", "--watchdog-ms", "200", "--rt-priority", RT_PRIORITY, "--low-latency-link"],
+        &["--rt-priority", RT_PRIORITY, "--low-latency-link"],
     )
     .await;
     // A slow 60 s reach of every joint (minimum jerk), as a kinematic CMP.

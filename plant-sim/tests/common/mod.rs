@@ -7,7 +7,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use protocol::robot_client::RobotClient;
-use protocol::session::{open_loopback, reserve_loopback_endpoint, LoopbackEndpoint};
+use protocol::session::{open_loopback, reserve_loopback_endpoint, ControlLinkArgs, LoopbackEndpoint};
 use protocol::zenoh::Session;
 use protocol::Keys;
 
@@ -43,6 +43,14 @@ impl Drop for PlantProcess {
 /// A test session connected to `endpoint` only.
 pub async fn session_to(endpoint: &str) -> Session {
     open_loopback(None, &[endpoint.to_string()]).await.expect("open loopback session")
+}
+
+/// A test session connected to `endpoint` only, asking for zenoh's low-latency transport as the executor
+/// does with `--low-latency-link`.
+pub async fn low_latency_session_to(endpoint: &str) -> Session {
+    let mut config = protocol::session::loopback_config(None, &[endpoint.to_string()]);
+    ControlLinkArgs { low_latency_link: true }.apply(&mut config).expect("low-latency config");
+    protocol::zenoh::open(config).await.expect("open low-latency loopback session")
 }
 
 /// Connect a robot client (blocking; call from a blocking thread).
