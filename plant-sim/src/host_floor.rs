@@ -13,19 +13,64 @@
 //! hypervisor, so the CPU time it stole from the guest meanwhile is reported too (Linux, `/proc/stat`).
 //! With `--rt-priority` both processes run under `SCHED_FIFO` (the echo inherits it), for the floor of
 //! `plant-sim run --rt-priority` and `executor run --rt-priority`.
+//!
+//! `--over zenoh` (or `zenoh-low-latency`) carries the same 8 bytes over zenoh instead, published as the
+//! robot publishes its state and answered from the echo's subscriber callback — the least a zenoh client
+//! can do. Between the TCP floor and reach's loop it shows what zenoh's transport itself costs here.
 
 use std::io::{self, Read, Write};
 use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, TryRecvError};
 use std::time::{Duration, Instant};
 
 use protocol::msg::robot::LatencySummary;
 use protocol::realtime::Scheduling;
+use protocol::session::{declare_control_publisher, ControlLinkArgs};
+use protocol::zenoh::bytes::Encoding;
+use protocol::zenoh::pubsub::{Publisher, Subscriber};
+use protocol::zenoh::{Config, Session, Wait};
+use protocol::Keys;
 use serde::{Deserialize, Serialize};
 
 use crate::clock::{precise_timers, LatencyHistogram, RESYNC_AFTER_PERIODS};
 
 /// How long [`measure`] waits for the echo process to connect.
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// What carries the echo.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum FloorTransport {
+    /// A bare loopback TCP socket: no zenoh (the floor of any two-process loop).
+    #[default]
+    Tcp,
+    /// zenoh with its default transport, as every reach stage talks.
+    Zenoh,
+    /// zenoh's low-latency transport, as the robot and the executor talk with `--low-latency-link`.
+    ZenohLowLatency,
+}
+
+impl std::fmt::Display for FloorTransport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Tcp => "loopback TCP (no zenoh)",
+            Self::Zenoh => "zenoh on loopback (default transport)",
+            Self::ZenohLowLatency => "zenoh on loopback (low-latency transport)",
+        })
+    }
+}
+
+impl FloorTransport {
+    /// A loopback-only peer configuration for one end of a zenoh floor (`listen` for the loop, `connect`
+    /// for the echo), with the low-latency transport where asked.
+    pub fn zenoh_config(self, listen: Option<&str>, connect: &[String]) -> Config {
+        let mut config = protocol::session::loopback_config(listen, connect);
+        let link = ControlLinkArgs { low_latency_link: self == Self::ZenohLowLatency };
+        // Two fixed keys set on a fresh config: cannot fail.
+        link.apply(&mut config).expect("low-latency keys");
+        config
+    }
+}
 
 /// What to measure.
 #[derive(Clone, Debug)]
@@ -54,6 +99,9 @@ pub struct FloorReport {
     pub cpu_busy: Option<f64>,
     /// How the loop (and the echo, which inherits it) was scheduled (`--rt-priority`).
     pub scheduling: Scheduling,
+    /// What carried the echo (reports from before `--over` existed were all TCP).
+    #[serde(default)]
+    pub over: FloorTransport,
 }
 
 impl FloorReport {
@@ -75,9 +123,10 @@ impl std::fmt::Display for FloorReport {
         };
         write!(
             f,
-            "{} periods of {:.0} µs between two processes over loopback TCP (no zenoh) at {}: {} without their echo in time ({:.3} %); round trip {}; wake-up lateness {}",
+            "{} periods of {:.0} µs between two processes over {} at {}: {} without their echo in time ({:.3} %); round trip {}; wake-up lateness {}",
             self.periods,
             self.period_us,
+            self.over,
             self.scheduling,
             self.stale,
             100.0 * self.stale_fraction(),
@@ -114,26 +163,172 @@ pub fn echo(addr: SocketAddr) -> io::Result<()> {
     }
 }
 
+/// One end of the loop's link to its echo.
+trait EchoLink {
+    fn send(&mut self, k: u64) -> io::Result<()>;
+    /// When the echo of `k` arrived, if it did before `deadline`; older echoes are dropped.
+    fn wait_for(&mut self, k: u64, deadline: Instant) -> io::Result<Option<Instant>>;
+}
+
+struct TcpLink {
+    stream: TcpStream,
+    reply: Reply,
+}
+
+impl EchoLink for TcpLink {
+    fn send(&mut self, k: u64) -> io::Result<()> {
+        self.stream.write_all(&k.to_le_bytes())
+    }
+    fn wait_for(&mut self, k: u64, deadline: Instant) -> io::Result<Option<Instant>> {
+        self.reply.wait_for(&mut self.stream, k, deadline)
+    }
+}
+
 /// The robot side: accept the echo process on `listener`, then run `options.periods` periods.
 pub fn measure(listener: &TcpListener, options: &FloorOptions) -> io::Result<FloorReport> {
+    check(options)?;
+    let stream = accept_within(listener, CONNECT_TIMEOUT)?;
+    stream.set_nodelay(true)?;
+    stream.set_nonblocking(true)?;
+    run_loop(&mut TcpLink { stream, reply: Reply::default() }, options, FloorTransport::Tcp)
+}
+
+fn check(options: &FloorOptions) -> io::Result<()> {
     if options.period.is_zero() {
         return Err(io::Error::new(io::ErrorKind::InvalidInput, "the period must be positive"));
     }
-    let mut stream = accept_within(listener, CONNECT_TIMEOUT)?;
-    stream.set_nodelay(true)?;
-    stream.set_nonblocking(true)?;
+    Ok(())
+}
+
+fn zenoh_error(e: impl std::fmt::Display) -> io::Error {
+    io::Error::other(format!("zenoh: {e}"))
+}
+
+/// The echo's sequence number, or None for a payload that is not 8 bytes.
+fn decode_word(bytes: &[u8]) -> Option<u64> {
+    Some(u64::from_le_bytes(bytes.try_into().ok()?))
+}
+
+/// The sequence number the loop sends until its first echo comes back (the echo process subscribed).
+const WARM_UP: u64 = u64::MAX;
+
+struct ZenohLink {
+    ping: Publisher<'static>,
+    pong: Receiver<(u64, Instant)>,
+    _subscriber: Subscriber<()>,
+}
+
+impl EchoLink for ZenohLink {
+    fn send(&mut self, k: u64) -> io::Result<()> {
+        self.ping.put(k.to_le_bytes().to_vec()).wait().map_err(zenoh_error)
+    }
+    /// As the plant judges a command: in time if zenoh delivered it to this process before `deadline`
+    /// (the moment the callback saw it), whenever this thread gets round to it.
+    fn wait_for(&mut self, k: u64, deadline: Instant) -> io::Result<Option<Instant>> {
+        loop {
+            let got = match self.pong.try_recv() {
+                Ok(got) => got,
+                Err(TryRecvError::Disconnected) => return Err(zenoh_error("the echo subscriber is gone")),
+                Err(TryRecvError::Empty) => {
+                    let now = Instant::now();
+                    if now >= deadline {
+                        return Ok(None);
+                    }
+                    match self.pong.recv_timeout(deadline - now) {
+                        Ok(got) => got,
+                        Err(RecvTimeoutError::Timeout) => return Ok(None),
+                        Err(RecvTimeoutError::Disconnected) => {
+                            return Err(zenoh_error("the echo subscriber is gone"))
+                        }
+                    }
+                }
+            };
+            match got {
+                (j, at) if j == k => return Ok((at <= deadline).then_some(at)),
+                _ => continue,
+            }
+        }
+    }
+}
+
+/// The robot side over zenoh: publish on `reach/floor/ping` of `session`, wait for the echo process
+/// ([`serve_zenoh_echo`]) to answer, then run `options.periods` periods. `over` names the transport the
+/// session was configured with, for the report.
+pub fn measure_zenoh(
+    session: &Session,
+    options: &FloorOptions,
+    over: FloorTransport,
+) -> io::Result<FloorReport> {
+    check(options)?;
+    let keys = Keys::default();
+    let ping =
+        declare_control_publisher(session, keys.floor("ping"), Encoding::APPLICATION_OCTET_STREAM, false)
+            .map_err(zenoh_error)?;
+    // Far more than a run's worth of stale echoes in flight; a full queue drops (never blocks zenoh).
+    let (tx, pong) = mpsc::sync_channel(4096);
+    let subscriber = session
+        .declare_subscriber(keys.floor("pong"))
+        .callback(move |s| {
+            if let Some(k) = decode_word(&s.payload().to_bytes()) {
+                let _ = tx.try_send((k, Instant::now()));
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)?;
+    let mut link = ZenohLink { ping, pong, _subscriber: subscriber };
+    let deadline = Instant::now() + CONNECT_TIMEOUT;
+    loop {
+        link.send(WARM_UP)?;
+        if link.wait_for(WARM_UP, Instant::now() + Duration::from_millis(20))?.is_some() {
+            break;
+        }
+        if Instant::now() >= deadline {
+            return Err(io::Error::new(
+                io::ErrorKind::TimedOut,
+                "the echo process did not answer over zenoh",
+            ));
+        }
+    }
+    while link.pong.try_recv().is_ok() {}
+    run_loop(&mut link, options, over)
+}
+
+/// The echo over zenoh: answer every `reach/floor/ping` on `reach/floor/pong` from the subscriber
+/// callback, until the returned subscriber is dropped.
+pub fn serve_zenoh_echo(session: &Session) -> io::Result<Subscriber<()>> {
+    let keys = Keys::default();
+    let pong =
+        declare_control_publisher(session, keys.floor("pong"), Encoding::APPLICATION_OCTET_STREAM, false)
+            .map_err(zenoh_error)?;
+    session
+        .declare_subscriber(keys.floor("ping"))
+        .callback(move |s| {
+            if let Some(k) = decode_word(&s.payload().to_bytes()) {
+                // Drop congestion control: a put can only fail if the session is closing.
+                let _ = pong.put(k.to_le_bytes().to_vec()).wait();
+            }
+        })
+        .wait()
+        .map_err(zenoh_error)
+}
+
+/// The plant's real-time schedule against `link`.
+fn run_loop(
+    link: &mut impl EchoLink,
+    options: &FloorOptions,
+    over: FloorTransport,
+) -> io::Result<FloorReport> {
     precise_timers();
     let cpu_before = cpu_times();
     let period = options.period;
     let mut round_trip = LatencyHistogram::default();
     let mut wake_lateness = LatencyHistogram::default();
     let mut stale = 0;
-    let mut reply = Reply::default();
     let mut next = Instant::now() + period;
     for k in 0..options.periods {
         let sent = Instant::now();
-        stream.write_all(&k.to_le_bytes())?;
-        match reply.wait_for(&mut stream, k, next)? {
+        link.send(k)?;
+        match link.wait_for(k, next)? {
             Some(at) => round_trip.record(at.saturating_duration_since(sent)),
             None => stale += 1,
         }
@@ -168,6 +363,7 @@ pub fn measure(listener: &TcpListener, options: &FloorOptions) -> io::Result<Flo
         cpu_steal,
         cpu_busy,
         scheduling: protocol::realtime::current(),
+        over,
     })
 }
 
@@ -351,6 +547,42 @@ mod tests {
         assert!(answered <= 50 && report.stale >= 50, "{report}");
         assert!(answered >= 25, "{report}");
         peer.join().unwrap();
+    }
+
+    /// The same loop over zenoh, both transports, against an echo in this process (its own session,
+    /// over loopback TCP as between two processes).
+    #[test]
+    fn a_zenoh_echo_answers_every_period_it_can() {
+        for over in [FloorTransport::Zenoh, FloorTransport::ZenohLowLatency] {
+            let held = protocol::session::reserve_loopback_endpoint();
+            let robot = protocol::zenoh::open(over.zenoh_config(Some(held.as_str()), &[])).wait().unwrap();
+            let peer = protocol::zenoh::open(over.zenoh_config(None, &[held.to_string()])).wait().unwrap();
+            let echo = serve_zenoh_echo(&peer).unwrap();
+            let options = FloorOptions { period: Duration::from_millis(2), periods: 200 };
+            let report = measure_zenoh(&robot, &options, over).unwrap();
+            let answered = report.round_trip.as_ref().map_or(0, |r| r.count);
+            assert_eq!(answered + report.stale, 200, "{report}");
+            assert_eq!(report.over, over);
+            // zenoh's loopback round trip is ~0.2 ms of the 2 ms period (docs/BENCHMARKS.md); as for TCP,
+            // even a stolen minute answers far more than half.
+            assert!(report.stale <= 100, "{report}");
+            drop(echo);
+        }
+    }
+
+    #[test]
+    fn a_zenoh_echo_that_never_answers_is_an_error() {
+        let robot = protocol::zenoh::open(FloorTransport::Zenoh.zenoh_config(None, &[])).wait().unwrap();
+        let options = FloorOptions { period: Duration::from_millis(1), periods: 10 };
+        let err = measure_zenoh(&robot, &options, FloorTransport::Zenoh).unwrap_err();
+        assert_eq!(err.kind(), io::ErrorKind::TimedOut, "{err}");
+    }
+
+    #[test]
+    fn echoes_of_any_other_size_are_ignored() {
+        assert_eq!(decode_word(&7u64.to_le_bytes()), Some(7));
+        assert_eq!(decode_word(&[1, 2, 3]), None);
+        assert_eq!(decode_word(&[0; 9]), None);
     }
 
     #[test]

@@ -117,6 +117,11 @@ impl Keys {
     pub fn alive(&self, component: &str, instance: &str) -> String {
         format!("{}/alive/{component}/{instance}", self.prefix)
     }
+    /// `reach/floor/{ping|pong}`: `plant-sim host-floor --over zenoh`'s echo, between two processes that
+    /// connect only to each other.
+    pub fn floor(&self, leaf: &str) -> String {
+        format!("{}/floor/{leaf}", self.prefix)
+    }
     /// `reach/alive/**`: every liveliness token of this deployment.
     pub fn alive_all(&self) -> String {
         format!("{}/alive/**", self.prefix)
