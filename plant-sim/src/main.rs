@@ -36,8 +36,8 @@ enum Command {
     /// scenario library).
     Human(HumanArgs),
     /// Measure what this machine allows a real-time loop between two processes: the plant's schedule
-    /// answered by a bare loopback echo in a second process (no zenoh). Read `--clock realtime` figures
-    /// against it.
+    /// answered by a bare loopback echo in a second process (no zenoh; `--over zenoh…`: by the least a
+    /// zenoh client can do). Read `--clock realtime` figures against it.
     HostFloor(HostFloorArgs),
 }
 

@@ -20,6 +20,10 @@
 //! `.config/nextest.toml` retries this test twice, so only a failure in three separate minutes fails the
 //! run.
 //!
+//! Before the run the test also measures zenoh's own floor (`host-floor --over zenoh-low-latency`, 10 s:
+//! the same echo carried by zenoh and answered from its subscriber callback) and prints it beside the
+//! others; it is not judged.
+//!
 //! The robot and the executor also talk over zenoh's low-latency transport (`--low-latency-link`, as
 //! `reach --realtime` starts them; docs/BENCHMARKS.md, "Low-latency link"), so this test is also the one
 //! that runs a whole CMP over such a link.
@@ -51,11 +55,15 @@ const FLOOR_SECONDS: f64 = 20.0;
 /// `reach --realtime` runs them (where the OS refuses, they run at normal priority: the floor says which).
 const RT_PRIORITY: &str = "50";
 
-/// `plant-sim host-floor` for [`FLOOR_SECONDS`], from the binaries the stages run.
-fn host_floor() -> FloorReport {
+/// How long zenoh's own floor is measured before the run [s] (printed, not judged).
+const ZENOH_FLOOR_SECONDS: f64 = 10.0;
+
+/// `plant-sim host-floor --over OVER` for `seconds`, from the binaries the stages run.
+fn host_floor(over: &str, seconds: f64) -> FloorReport {
     let exe = reach::stages::binary("plant-sim").unwrap();
     let out = std::process::Command::new(exe)
-        .args(["host-floor", "--json", "--seconds", &FLOOR_SECONDS.to_string(), "--rt-priority", RT_PRIORITY])
+        .args(["host-floor", "--json", "--over", over, "--seconds", &seconds.to_string()])
+        .args(["--rt-priority", RT_PRIORITY])
         .output()
         .unwrap();
     assert!(out.status.success(), "host-floor: {}", String::from_utf8_lossy(&out.stderr));
@@ -71,8 +79,13 @@ async fn status(world: &World) -> ModeStatus {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
-    let floor = tokio::task::spawn_blocking(host_floor).await.unwrap();
+    let floor = tokio::task::spawn_blocking(|| host_floor("tcp", FLOOR_SECONDS)).await.unwrap();
     eprintln!("host floor: {floor}");
+    // What a zenoh echo that does nothing misses in the same minutes, over the link the stages use
+    // (docs/BENCHMARKS.md, "zenoh's own floor"): reach's loop is read against both.
+    let zenoh_floor =
+        tokio::task::spawn_blocking(|| host_floor("zenoh-low-latency", ZENOH_FLOOR_SECONDS)).await.unwrap();
+    eprintln!("zenoh floor: {zenoh_floor}");
     // A 200 ms watchdog (default 20 ms): this test measures timing; one stall must show in the
     // statistics, not end the run (the watchdog itself is tested by `plant-sim conformance`).
     let (world, _data) = support::world_with(
