@@ -48,7 +48,8 @@ pub async fn open(args: &CommonArgs) -> Result<Session, ProtocolError> {
 /// The largest message reach sends across a low-latency link (see [`ControlLinkArgs`]). zenoh's
 /// low-latency transport does not fragment: a message must fit one batch, whose size is the smaller of
 /// the two ends' link MTUs (on TCP at most 64 KiB; 48 KiB between two processes on loopback here), and a
-/// larger one makes the receiver drop the link. Half of that leaves room for zenoh's headers.
+/// larger one never arrives (a 100 kB sample between two low-latency peers: not in 10 s; zenoh's receiver
+/// finds its length invalid). Half of that leaves room for zenoh's headers.
 pub const LOW_LATENCY_MAX_MESSAGE: usize = 32 * 1024;
 
 /// The flag of the two processes at the ends of the 1 kHz control link: the robot and the executor.
