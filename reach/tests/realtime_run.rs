@@ -2,23 +2,25 @@
 //! database on loopback); the robot counts the periods that did not get the command answering their state
 //! in time, and measures the command latency (state k published → command k received).
 //!
-//! The issue asks ≤ 0.1 % of the periods. It is not met on the 2-core development VM, whose own floor
-//! moves with the hypervisor: right before the run the test measures it with `plant-sim host-floor` (the
-//! same schedule answered by a bare loopback echo in a second process, no zenoh) and prints both. Measured
-//! (docs/BENCHMARKS.md, "Host floor"): in quiet minutes the floor is 0.015-0.02 % and reach 0.2-0.6 %; in
-//! the hours when the hypervisor steals 8-30 % of the CPU time the floor itself is 0.5-2.9 % and reach
-//! mostly 16-57 %. Every process of the loop (the floor's two, the robot, the executor) runs under
-//! SCHED_FIFO, as `reach --realtime` runs them ("Real-time priority": in quiet minutes floor 0.010-0.015 %,
-//! reach 0.17-0.27 %; at normal priority the same hour 0.075-0.115 % and 0.29-0.38 %).
+//! The issue asks ≤ 0.1 % of the periods. On the 2-core development VM that holds in quiet minutes and not
+//! in the hours when the hypervisor takes the machine away, so right before the run the test measures the
+//! host's floor with `plant-sim host-floor` (the same schedule answered by a bare loopback echo in a second
+//! process, no zenoh), and again for 10 s after it, and prints them beside the run. Measured (docs/BENCHMARKS.md, "Quiet host"): on
+//! 2026-12-17 14:06-15:20 (floor 0.000-0.060 %) 18 of 21 release runs missed 0.011-0.082 %, the other
+//! three, back to back, 0.20-0.92 %, and this test's dev-profile build 0.121-0.128 %; in the hours when the hypervisor steals 8-30 % of the CPU time the floor itself is
+//! 0.5-2.9 % and reach mostly 16-57 % ("Host floor"). Every process of the loop (the floor's two, the
+//! robot, the executor) runs under SCHED_FIFO, as `reach --realtime` runs them ("Real-time priority").
 //!
-//! So the test guards against regressions (a loop that stalls, a client that blocks: a client that misses
-//! every other period shows 50 %) with a bound of 20 % (1.75x the 11.4 % of a noisy minute seen before
-//! the floor was measured) when the host floor is within the issue's own 0.1 %. A host that misses more
-//! than that with a bare echo cannot judge a loop against the target, and it can be far worse for reach
-//! in the next minute (floor 0.465 % → reach 37.6 %, and floor 1.455 % → reach 0.206 %, back to back): there
-//! only a loop that stops answering (> 80 %; the worst stolen minute seen gave 57.9 %) fails.
-//! `.config/nextest.toml` retries this test twice, so only a failure in three separate minutes fails the
-//! run.
+//! So the test asserts what every quiet minute gives with margin and guards against regressions (a client
+//! that blocks one period in fifty fails, one that misses every other period shows 50 %): at most 2 % when
+//! the host floor is within the issue's own 0.1 % (2.2x the worst quiet-floor run seen, 0.917 %). It prints
+//! whether the run met the issue's 0.1 %; one minute cannot promise the next (the 30 s of floors before a
+//! run did not, three times in twenty-one, hence the floor after it too: the host counts as quiet only if both
+//! floors are). A host that misses more than 0.1 % with a bare echo cannot judge a
+//! loop against the target, and it can be far worse for reach in the next minute (floor 0.465 % → reach
+//! 37.6 %, and floor 1.455 % → reach 0.206 %, back to back): there only a loop that stops answering
+//! (> 80 %; the worst stolen minute seen gave 57.9 %) fails. `.config/nextest.toml` retries this test
+//! twice, so only a failure in three separate minutes fails the run, and shows its output in CI's log.
 //!
 //! Before the run the test also measures zenoh's own floor (`host-floor --over zenoh-low-latency`, 10 s:
 //! the same echo carried by zenoh and answered from its subscriber callback) and prints it beside the
@@ -43,14 +45,18 @@ use reach::experiment::run;
 use reach::world::World;
 
 const DURATION: f64 = 60.0;
-/// Fraction of periods allowed without their fresh command (see the module documentation).
-const STALE_BOUND: f64 = 0.20;
+/// Fraction of periods allowed without their fresh command on a quiet host (see the module documentation).
+const STALE_BOUND: f64 = 0.02;
+/// The issue's target: at most this fraction of the commands missed or late (reported, see above).
+const TARGET: f64 = 0.001;
 /// The same on a host whose floor is above [`QUIET_HOST_FLOOR`]: only a loop that stops answering fails.
 const STALE_BOUND_NOISY_HOST: f64 = 0.80;
 /// The host floor (stale fraction of a bare echo) up to which the host counts as quiet: the issue's target.
 const QUIET_HOST_FLOOR: f64 = 0.001;
 /// How long the host floor is measured before the run [s].
 const FLOOR_SECONDS: f64 = 20.0;
+/// How long it is measured again after the run [s]; the host counts as quiet if both are.
+const FLOOR_AFTER_SECONDS: f64 = 10.0;
 /// The robot, the executor and the floor's two processes run under SCHED_FIFO at this priority, as
 /// `reach --realtime` runs them (where the OS refuses, they run at normal priority: the floor says which).
 const RT_PRIORITY: &str = "50";
@@ -116,12 +122,22 @@ async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
         wake.p50_us, wake.p99_us, wake.max_us
     );
     assert!(streamed as f64 >= DURATION * 1000.0, "{streamed} periods streamed");
-    let bound = if floor.stale_fraction() <= QUIET_HOST_FLOOR {
+    // The floor once more, with the stages gone: a minute that turned noisy during the run shows here.
+    drop(world);
+    let floor_after = tokio::task::spawn_blocking(|| host_floor("tcp", FLOOR_AFTER_SECONDS)).await.unwrap();
+    eprintln!("host floor after the run: {floor_after}");
+    let floor = floor.stale_fraction().max(floor_after.stale_fraction());
+    let met = if stale as f64 <= TARGET * streamed as f64 { "met" } else { "not met" };
+    eprintln!(
+        "the issue's target (≤ {} % of the commands missed or late): {met} in this minute",
+        100.0 * TARGET
+    );
+    let bound = if floor <= QUIET_HOST_FLOOR {
         STALE_BOUND
     } else {
         eprintln!(
             "the host misses {:.3} % of a bare echo's periods (> {} %): too noisy to judge the loop by {} %",
-            100.0 * floor.stale_fraction(),
+            100.0 * floor,
             100.0 * QUIET_HOST_FLOOR,
             100.0 * STALE_BOUND
         );
@@ -131,6 +147,6 @@ async fn a_minute_at_one_kilohertz_keeps_the_commands_on_time() {
         stale as f64 <= bound * streamed as f64,
         "{stale} of {streamed} periods without their fresh command (> {} %); {late} late, {missed} missed; host floor {:.3} %",
         100.0 * bound,
-        100.0 * floor.stale_fraction()
+        100.0 * floor
     );
 }
