@@ -5,21 +5,22 @@
 //! The issue asks ≤ 0.1 % of the periods. On the 2-core development VM that holds in quiet minutes and not
 //! in the hours when the hypervisor takes the machine away, so right before the run the test measures the
 //! host's floor with `plant-sim host-floor` (the same schedule answered by a bare loopback echo in a second
-//! process, no zenoh), and again for 10 s after it, and prints them beside the run. Measured (docs/BENCHMARKS.md, "Quiet host"): on
-//! 2026-12-17 14:06-15:20 (floor 0.000-0.060 %) 18 of 21 release runs missed 0.011-0.082 %, the other
-//! three, back to back, 0.20-0.92 %, and this test's dev-profile build 0.121-0.128 %; in the hours when the hypervisor steals 8-30 % of the CPU time the floor itself is
-//! 0.5-2.9 % and reach mostly 16-57 % ("Host floor"). Every process of the loop (the floor's two, the
-//! robot, the executor) runs under SCHED_FIFO, as `reach --realtime` runs them ("Real-time priority").
+//! process, no zenoh), and again for 10 s after it, and prints them beside the run. Measured
+//! (docs/BENCHMARKS.md, "Quiet host"): on 2026-12-17 all 18 release runs of the quiet stretch 14:33-15:20
+//! missed 0.011-0.082 % (this test's dev-profile build 0.121-0.128 %), 7 of the 8 runs in the mildly noisy
+//! stretches around it 0.20-0.92 %; in the hours when the hypervisor steals 8-30 % of the CPU time the floor
+//! itself is 0.5-2.9 % and reach mostly 16-57 % ("Host floor"). Every process of the loop (the floor's two,
+//! the robot, the executor) runs under SCHED_FIFO, as `reach --realtime` runs them ("Real-time priority").
 //!
 //! So the test asserts what every quiet minute gives with margin and guards against regressions (a client
 //! that blocks one period in fifty fails, one that misses every other period shows 50 %): at most 2 % when
 //! the host floor is within the issue's own 0.1 % (2.2x the worst quiet-floor run seen, 0.917 %). It prints
 //! whether the run met the issue's 0.1 %; one minute cannot promise the next (the 30 s of floors before a
-//! run did not, three times in twenty-one, hence the floor after it too: the host counts as quiet only if both
-//! floors are). A host that misses more than 0.1 % with a bare echo cannot judge a
-//! loop against the target, and it can be far worse for reach in the next minute (floor 0.465 % → reach
-//! 37.6 %, and floor 1.455 % → reach 0.206 %, back to back): there only a loop that stops answering
-//! (> 80 %; the worst stolen minute seen gave 57.9 %) fails. `.config/nextest.toml` retries this test
+//! run did not, five times, hence the floor after it too: the host counts as quiet only if both floors
+//! are). A host that misses more than 0.1 % with a bare echo cannot judge a loop against the target, and
+//! it can be far worse for reach in the next minute (floor 0.465 % → reach 37.6 %, and floor 1.455 % →
+//! reach 0.206 %, back to back): there only a loop that stops answering (> 80 %; the worst stolen minute
+//! seen gave 57.9 %) fails. `.config/nextest.toml` retries this test
 //! twice, so only a failure in three separate minutes fails the run, and shows its output in CI's log.
 //!
 //! Before the run the test also measures zenoh's own floor (`host-floor --over zenoh-low-latency`, 10 s:
