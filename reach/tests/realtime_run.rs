@@ -14,14 +14,14 @@
 //!
 //! So the test asserts what every quiet minute gives with margin and guards against regressions (a client
 //! that blocks one period in fifty fails, one that misses every other period shows 50 %): at most 2 % when
-//! the host floor is within the issue's own 0.1 % (2.2x the worst quiet-floor run seen, 0.917 %). It prints
+//! both host floors are within the issue's own 0.1 % (2.2x the worst quiet-floor run seen, 0.917 %). It prints
 //! whether the run met the 0.1 %; one minute cannot promise the next (the 30 s of floors before a
 //! run did not, five times, hence the floor after it too: the host counts as quiet only if both floors
 //! are). A host that misses more than 0.1 % with a bare echo cannot judge a loop against the target, and
 //! it can be far worse for reach in the next minute (floor 0.465 % → reach 37.6 %, and floor 1.455 % →
 //! reach 0.206 %, back to back): there only a loop that stops answering (> 80 %; the worst stolen minute
-//! seen gave 57.9 %) fails. `.config/nextest.toml` retries this test
-//! twice, so only a failure in three separate minutes fails the run, and shows its output in CI's log.
+//! seen gave 57.9 %) fails. `.config/nextest.toml` retries this test twice, so only a failure in three
+//! separate minutes fails the run, and shows its output in CI's log.
 //!
 //! Before the run the test also measures zenoh's own floor (`host-floor --over zenoh-low-latency`, 10 s:
 //! the same echo carried by zenoh and answered from its subscriber callback) and prints it beside the
