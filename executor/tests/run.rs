@@ -1,75 +1,16 @@
 //! The executor's run logic without zenoh: [`executor::run::execute`] drives the simulated LWR 4+ in
-//! process, through a lockstep robot that keeps the robot contract as `plant-sim run` does (state k
-//! published, the command answering k applied, one period integrated; a rejected command still advances
-//! the clock). The physics are the real plant's; only the transport is left out.
-
-use std::time::Duration;
+//! process, through the lockstep robot the plant calibration uses (`plant_calibration::robot`), which
+//! keeps the robot contract as `plant-sim run` does. The physics are the real plant's; only the transport
+//! is left out.
 
 use executor::reference::Reference;
 use executor::run::{execute, Robot};
+use plant_calibration::robot::InProcessRobot;
 use plant_sim::model::PlantSettings;
-use plant_sim::Plant;
 use primitives::{Cmp, Dmp, DmpConfig, Regression};
 use protocol::msg::executor::{Controller, Push, RunOptions, RunOutcome};
-use protocol::msg::robot::{ClockMode, Disturbance, RobotCommand, RobotInfo, RobotMode, RobotState};
-use robot_model::RobotModel;
+use protocol::msg::robot::RobotMode;
 use test_support::fixtures::min_jerk;
-
-/// The plant in lockstep, in this process.
-struct LockstepPlant {
-    plant: Plant,
-    info: RobotInfo,
-    state: RobotState,
-}
-
-impl LockstepPlant {
-    fn new() -> Self {
-        let plant = Plant::new(RobotModel::lwr4plus(), PlantSettings::default()).unwrap();
-        let info = plant.robot_info("lwr", ClockMode::Lockstep, 0.02);
-        let state = plant.state();
-        Self { plant, info, state }
-    }
-}
-
-impl Robot for LockstepPlant {
-    fn info(&self) -> &RobotInfo {
-        &self.info
-    }
-    fn state(&self) -> &RobotState {
-        &self.state
-    }
-    fn state_at_least(&mut self, seq: u64, _: Duration) -> Result<Option<&RobotState>, String> {
-        Ok((self.state.seq >= seq).then_some(&self.state))
-    }
-    fn newest_state(&mut self, _: Duration) -> Result<Option<&RobotState>, String> {
-        Ok(Some(&self.state))
-    }
-    fn fresh_state(&mut self, _: Duration) -> Result<Option<&RobotState>, String> {
-        Ok(Some(&self.state))
-    }
-    fn send(&mut self, command: &RobotCommand) -> Result<(), String> {
-        if command.seq == self.plant.seq() {
-            // Rejected commands are counted by the plant; the period still runs (lockstep).
-            let _ = self.plant.apply_command(command);
-            self.plant.step();
-            self.plant.state_into(&mut self.state);
-        }
-        Ok(())
-    }
-    fn disturb(&mut self, disturbance: &Disturbance) -> Result<(), String> {
-        self.plant.apply_disturbance(disturbance).map_err(|e| e.to_string())
-    }
-    fn set_mode(&mut self, mode: RobotMode) -> Result<(), String> {
-        self.plant.set_mode(mode);
-        self.plant.state_into(&mut self.state);
-        Ok(())
-    }
-    fn reset(&mut self, q: &[f64]) -> Result<(), String> {
-        self.plant.reset(q, None).map_err(|e| e.to_string())?;
-        self.plant.state_into(&mut self.state);
-        Ok(())
-    }
-}
 
 const START: [f64; 7] = [-0.4, 0.5, 0.1, -1.3, 0.1, 0.7, 0.0];
 const GOAL: [f64; 7] = [0.3, 0.8, -0.2, -1.0, 0.3, 0.9, 0.4];
@@ -85,7 +26,7 @@ fn reach_cmp() -> Cmp {
 }
 
 fn run(controller: Controller, options: &RunOptions) -> executor::run::RunResult {
-    let mut robot = LockstepPlant::new();
+    let mut robot = InProcessRobot::new(PlantSettings::default()).unwrap();
     let mut reference = Reference::kinematic(reach_cmp().kinematic().clone(), 1.0).unwrap();
     execute(&mut robot, &mut reference, controller, options).unwrap()
 }
@@ -119,7 +60,7 @@ fn a_run_tracks_every_period_and_the_low_gain_errs_more() {
 
 #[test]
 fn a_run_without_a_teleport_approaches_the_start_first() {
-    let mut robot = LockstepPlant::new();
+    let mut robot = InProcessRobot::new(PlantSettings::default()).unwrap();
     robot.reset(&[0.0, 0.4, 0.0, -1.0, 0.0, 0.6, 0.0]).unwrap();
     let mut reference = Reference::kinematic(reach_cmp().kinematic().clone(), 1.0).unwrap();
     let r = execute(&mut robot, &mut reference, Controller::High, &RunOptions::default()).unwrap();
@@ -153,7 +94,7 @@ fn a_push_deflects_the_compliant_arm_and_bad_options_are_refused() {
     let deflection = (a.samples.row(&a.samples.q, k)[3] - b.samples.row(&b.samples.q, k)[3]).abs();
     assert!(deflection > 1e-3, "the push moved A4 by {deflection} rad");
 
-    let mut robot = LockstepPlant::new();
+    let mut robot = InProcessRobot::new(PlantSettings::default()).unwrap();
     let mut reference = Reference::kinematic(reach_cmp().kinematic().clone(), 1.0).unwrap();
     let bad = RunOptions { state_timeout: f64::NAN, ..RunOptions::default() };
     let e = execute(&mut robot, &mut reference, Controller::High, &bad).unwrap_err().to_string();

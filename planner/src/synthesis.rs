@@ -28,7 +28,9 @@ fn dense(times: &[f64], values: &[Vec<f64>], slopes: &[Vec<f64>], dt: f64) -> (V
     let (mut ts, mut rows) = (Vec::with_capacity(n + 1), Vec::with_capacity(n + 1));
     let mut seg = 0;
     for k in 0..=n {
-        let t = (k as f64 * dt).min(end);
+        // The last sample is the end itself; a grid point within dt/1000 of it becomes the end, so that
+        // rounding never makes two equal (or nearly equal) time stamps, which the DMP fit refuses.
+        let t = if k as f64 * dt >= end - 1e-3 * dt { end } else { k as f64 * dt };
         while seg + 2 < times.len() && t > times[seg + 1] {
             seg += 1;
         }
@@ -97,6 +99,22 @@ pub fn synthesize(sequence: &[SequencePoint], kappa: f64, kappas: &[f64]) -> pri
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dense_samples_strictly_increase_when_the_end_is_a_rounding_away_from_the_grid() {
+        // 1130 × 2 ms in floating point, and the next representable time after it: the end of a
+        // synthesized path can land there.
+        let grid = 1130.0 * SAMPLE_INTERVAL;
+        for end in [grid, f64::from_bits(grid.to_bits() + 1), f64::from_bits(grid.to_bits() - 1), grid + 1e-9]
+        {
+            let (times, rows) =
+                dense(&[0.0, end], &[vec![0.0], vec![1.0]], &[vec![0.0], vec![0.0]], SAMPLE_INTERVAL);
+            assert!(times.windows(2).all(|w| w[1] - w[0] > 1e-3 * SAMPLE_INTERVAL), "end {end}");
+            assert_eq!(*times.last().unwrap(), end);
+            assert_eq!(rows.len(), times.len());
+            assert!((rows.last().unwrap()[0] - 1.0).abs() < 1e-12);
+        }
+    }
 
     #[test]
     fn hermite_interpolates_values_and_slopes() {

@@ -3,7 +3,13 @@
 //!
 //! Per joint `j`, the joint-impedance law of eqs. 9 and 14 of the paper,
 //!
-//! `τ_cmd,j = K_j (q_d,j − q_j) − D_j q̇_j + τ_ff,j`, with `D_j = 2 ζ_j √(K_j · M_jj(q)) + d_j`,
+//! `τ_cmd,j = K_j (q_d,j − q_j) − D_j (q̇_j − α q̇_d,j) + τ_ff,j`, with `D_j = 2 ζ_j √(K_j · M_jj(q)) + d_j`,
+//!
+//! where the damping acts on the measured velocity (α = 0, [`DampingReference::MeasuredVelocity`]) or on
+//! its error against the setpoints' velocity (α = 1, [`DampingReference::SetpointVelocity`]): q̇_d is the
+//! finite difference of the commanded setpoints, which a robot's interpolator has (FRI commands carry no
+//! velocity). KUKA documents the damping term only as "D(d_j), computed in the motion kernel"; which one
+//! the LWR 4+ does is chosen by the calibration (`docs/plant.md`).
 //!
 //! where `K_j` [N·m/rad] is the stiffness, `ζ_j` the normalised damping FRI takes (0.7 is the usual
 //! setting) and `M_jj(q)` [kg·m²] the diagonal of the robot model's joint-space mass matrix *including
@@ -28,11 +34,36 @@ use protocol::msg::robot::limit_flag;
 use robot_model::dynamics::{self, DynamicsData};
 use robot_model::RobotModel;
 
+/// What the impedance law's damping acts on.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingReference {
+    /// `−D q̇`: the measured velocity (a setpoint is held, not tracked, by the damping).
+    MeasuredVelocity,
+    /// `−D (q̇ − q̇_d)`: the velocity error against the commanded setpoints' velocity.
+    #[default]
+    SetpointVelocity,
+}
+
+impl DampingReference {
+    /// As the robot's info reports it.
+    pub fn to_wire(self) -> protocol::msg::robot::DampingReference {
+        match self {
+            Self::MeasuredVelocity => protocol::msg::robot::DampingReference::MeasuredVelocity,
+            Self::SetpointVelocity => protocol::msg::robot::DampingReference::SetpointVelocity,
+        }
+    }
+}
+
 /// What the law tracks, per joint (see the module table).
 #[derive(Clone, Debug, PartialEq)]
 pub struct ControlTarget {
     /// Setpoint q_d \[rad\].
     pub q_desired: Vec<f64>,
+    /// The setpoints' velocity q̇_d [rad/s] (the finite difference of the last two commands; 0 when held).
+    pub qd_desired: Vec<f64>,
     /// Stiffness K [N·m/rad].
     pub stiffness: Vec<f64>,
     /// Normalised damping ζ.
@@ -48,6 +79,7 @@ impl ControlTarget {
     pub fn zero(dof: usize) -> Self {
         Self {
             q_desired: vec![0.0; dof],
+            qd_desired: vec![0.0; dof],
             stiffness: vec![0.0; dof],
             damping_ratio: vec![0.0; dof],
             damping: vec![0.0; dof],
@@ -90,13 +122,18 @@ pub struct Controller {
     model: RobotModel,
     data: DynamicsData,
     gravity_compensation: bool,
+    damping_reference: DampingReference,
 }
 
 impl Controller {
     /// `model` is the robot's own model (armature included), used for `M_jj(q)` and `g_model(q)`.
-    pub fn new(model: RobotModel, gravity_compensation: bool) -> Self {
+    pub fn new(model: RobotModel, gravity_compensation: bool, damping_reference: DampingReference) -> Self {
         let data = DynamicsData::new(&model);
-        Self { model, data, gravity_compensation }
+        Self { model, data, gravity_compensation, damping_reference }
+    }
+
+    pub fn damping_reference(&self) -> DampingReference {
+        self.damping_reference
     }
 
     /// The robot's own model.
@@ -127,7 +164,11 @@ impl Controller {
                 0.0
             };
             let d = normalised + target.damping[j];
-            let tau_cmd = k * (target.q_desired[j] - q[j]) - d * qd[j] + target.tau_ff[j];
+            let velocity = match self.damping_reference {
+                DampingReference::MeasuredVelocity => qd[j],
+                DampingReference::SetpointVelocity => qd[j] - target.qd_desired[j],
+            };
+            let tau_cmd = k * (target.q_desired[j] - q[j]) - d * velocity + target.tau_ff[j];
             let effort = self.model.limits()[j].effort;
             let wanted = tau_cmd + g;
             let motor = wanted.clamp(-effort, effort);

@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use robot_model::dynamics::{self, DynamicsData};
 use robot_model::RobotModel;
 
-use crate::friction::Friction;
+use crate::friction::{Friction, FrictionLaw};
 use crate::model::settings::defaults;
 use crate::model::ModelSettings;
 
@@ -40,17 +40,18 @@ pub struct DynamicsArgs {
     /// Add armature (reflected rotor inertia) [kg·m²], one value or one per joint [default: none]
     #[arg(long, value_name = "KGM2,..", value_delimiter = ',')]
     pub armature: Option<Vec<f64>>,
-    /// Add joint friction: the LWR 4+ default values, unless --viscous / --coulomb give others
+    /// Add joint friction as `plant-sim run` has it by default (the drive friction through the torque loop,
+    /// LuGre's steady sliding curve), unless --viscous / --coulomb give the joint's own values
     #[arg(long)]
     pub friction: bool,
-    /// Add viscous friction [N·m·s/rad], one value or one per joint
+    /// Add viscous friction as the joint feels it [N·m·s/rad], one value or one per joint
     #[arg(long, value_name = "NMS,..", value_delimiter = ',')]
     pub viscous: Option<Vec<f64>>,
-    /// Add smooth Coulomb friction F_c·tanh(q̇/v_s) [N·m], one value or one per joint
+    /// Add smooth Coulomb friction F_c·tanh(q̇/v_s) as the joint feels it [N·m], one value or one per joint
     #[arg(long, value_name = "NM,..", value_delimiter = ',')]
     pub coulomb: Option<Vec<f64>>,
     /// Velocity scale v_s of the smooth Coulomb friction [rad/s]
-    #[arg(long, value_name = "RAD_S", default_value_t = defaults::COULOMB_VELOCITY_SCALE)]
+    #[arg(long, value_name = "RAD_S", default_value_t = defaults::FRICTION_VELOCITY)]
     pub coulomb_velocity_scale: f64,
     /// Gravitational acceleration in the base frame [m/s²]
     #[arg(
@@ -84,7 +85,7 @@ impl DynamicsArgs {
             friction: false,
             viscous: None,
             coulomb: None,
-            coulomb_velocity_scale: defaults::COULOMB_VELOCITY_SCALE,
+            coulomb_velocity_scale: defaults::FRICTION_VELOCITY,
             gravity: defaults::GRAVITY.to_vec(),
             tool_mass: 0.0,
             tool_offset: vec![0.0; 3],
@@ -94,24 +95,32 @@ impl DynamicsArgs {
     /// The model (with armature, gravity, tool) and friction these flags describe.
     pub fn build(&self) -> anyhow::Result<(RobotModel, Friction)> {
         let urdf_model = RobotModel::from_urdf_file(&self.urdf)?;
-        let lwr = ModelSettings::default();
-        let pick = |given: &Option<Vec<f64>>, default: Vec<f64>| match given {
-            Some(v) => v.clone(),
-            None if self.friction => default,
-            None => vec![0.0],
-        };
         let three = |name: &str, v: &[f64]| -> anyhow::Result<[f64; 3]> {
             <[f64; 3]>::try_from(v)
                 .map_err(|_| anyhow::anyhow!("{name}: has {} entries; expected 3 (x,y,z)", v.len()))
         };
-        let settings = ModelSettings {
+        let base = ModelSettings {
             armature: self.armature.clone().unwrap_or_else(|| vec![0.0]),
-            viscous: pick(&self.viscous, lwr.viscous),
-            coulomb: pick(&self.coulomb, lwr.coulomb),
-            coulomb_velocity_scale: self.coulomb_velocity_scale,
             tool_mass: self.tool_mass,
             tool_offset: three("--tool-offset", &self.tool_offset)?,
             gravity: three("--gravity", &self.gravity)?,
+            friction_variation: 0.0,
+            ..ModelSettings::default()
+        };
+        let settings = if self.viscous.is_some() || self.coulomb.is_some() {
+            // The joint's own friction: the smooth law, no torque loop in between.
+            ModelSettings {
+                friction_law: FrictionLaw::Smooth,
+                viscous: self.viscous.clone().unwrap_or_else(|| vec![0.0]),
+                coulomb: self.coulomb.clone().unwrap_or_else(|| vec![0.0]),
+                torque_loop_gain: 0.0,
+                friction_velocity: self.coulomb_velocity_scale,
+                ..base
+            }
+        } else if self.friction {
+            base
+        } else {
+            base.without_friction()
         };
         Ok(settings.apply(&urdf_model)?)
     }

@@ -26,6 +26,9 @@ struct Cli {
 enum Command {
     /// Serve the simulated robot on the robot keys (reach/robot/{robot}/...) until Ctrl-C.
     Run(Box<RunArgs>),
+    /// Print the plant configuration these flags give as TOML, the format `--config` reads (with --config
+    /// FILE: that file's settings, the defaults for what it leaves out), checked as `run` checks it.
+    Config(Box<PlantArgs>),
     /// Read JSON lines {q, qd, tau | qdd} on stdin, write forward or inverse dynamics as JSON lines.
     Dynamics(DynamicsArgs),
     /// The simulated human demonstrator: serve reach/sim/{robot}/human/** until Ctrl-C (or `generate` a
@@ -131,6 +134,12 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
             let session = protocol::session::open_control_link(&args.zenoh, args.link).await?;
             let ctrl_c = protocol::cli::ctrl_c();
             node::serve(session, keys, plant, options, ctrl_c).await?;
+            Ok(())
+        }
+        Command::Config(args) => {
+            let (model, settings) = args.to_settings()?;
+            Plant::new(model, settings.clone())?;
+            print!("{}", settings.to_toml());
             Ok(())
         }
         Command::Dynamics(args) => {

@@ -78,6 +78,10 @@ pub struct Plant {
     /// Measured state (true + noise), what the controller and the clients see.
     q_measured: Vec<f64>,
     qd_measured: Vec<f64>,
+    /// The plant seq at which the setpoint last changed (q̇_d is the setpoints' finite difference).
+    setpoint_seq: u64,
+    /// The torque sensors' reading of the motor torque (noise included) [N·m].
+    tau_sensed: Vec<f64>,
     /// External torque applied during the last period.
     tau_external: Vec<f64>,
     limit_flags: Vec<u8>,
@@ -116,7 +120,7 @@ impl Plant {
         let mut plant = Self {
             friction,
             data,
-            controller: Controller::new(own, settings.gravity_compensation),
+            controller: Controller::new(own, settings.gravity_compensation, settings.damping_reference),
             target: ControlTarget::zero(n),
             output: ControllerOutput::zero(n),
             mode: RobotMode::Hold,
@@ -126,6 +130,8 @@ impl Plant {
             qd: vec![0.0; n],
             q_measured: vec![0.0; n],
             qd_measured: vec![0.0; n],
+            setpoint_seq: 0,
+            tau_sensed: vec![0.0; n],
             tau_external: vec![0.0; n],
             limit_flags: vec![0; n],
             disturbance: vec![0.0; n],
@@ -140,6 +146,7 @@ impl Plant {
             settings,
             resolved,
         };
+        plant.friction.drift_start(&mut plant.rng);
         plant.measure();
         plant.latch_hold();
         plant.refresh_output();
@@ -268,6 +275,15 @@ impl Plant {
                     check_range("damping", j, cmd.damping[j], 0.0, 1.0, " (normalised damping)")?;
                     check_range("tau_ff", j, cmd.tau_ff[j], -l.effort, l.effort, " N·m (effort limit)")?;
                 }
+                // q̇_d: the setpoints' finite difference over the periods since the last one (one in lockstep),
+                // within the velocity limits (a jump of the setpoint is not a velocity to track). It holds
+                // for the coming period only: when the setpoints stop, so does the interpolator.
+                let elapsed = self.seq.saturating_sub(self.setpoint_seq).max(1) as f64 * self.settings.period;
+                for (j, l) in self.model.limits().iter().enumerate() {
+                    let v = (cmd.q_desired[j] - self.target.q_desired[j]) / elapsed;
+                    self.target.qd_desired[j] = v.clamp(-l.velocity, l.velocity);
+                }
+                self.setpoint_seq = self.seq;
                 self.target.q_desired.copy_from_slice(&cmd.q_desired);
                 self.target.stiffness.copy_from_slice(&cmd.stiffness);
                 self.target.damping_ratio.copy_from_slice(&cmd.damping);
@@ -313,6 +329,8 @@ impl Plant {
         self.hold_reason = HoldReason::None;
         let n = self.dof();
         self.target.q_desired.copy_from_slice(&self.q_measured);
+        self.target.qd_desired.fill(0.0);
+        self.setpoint_seq = self.seq;
         self.target.tau_ff.fill(0.0);
         self.target.damping.fill(0.0);
         match mode {
@@ -347,6 +365,8 @@ impl Plant {
     /// Hold target at the measured configuration.
     fn latch_hold(&mut self) {
         self.target.q_desired.copy_from_slice(&self.q_measured);
+        self.target.qd_desired.fill(0.0);
+        self.setpoint_seq = self.seq;
         self.target.stiffness.copy_from_slice(&self.resolved.hold_stiffness);
         self.target.damping_ratio.copy_from_slice(&self.resolved.hold_damping);
         self.target.damping.fill(0.0);
@@ -399,6 +419,7 @@ impl Plant {
         self.disturbance.fill(0.0);
         self.disturbance_periods_left = 0;
         self.tau_external.fill(0.0);
+        self.friction.relax();
         self.measure();
         self.mode = RobotMode::Hold;
         self.hold_reason = HoldReason::Requested;
@@ -410,7 +431,10 @@ impl Plant {
 
     /// Integrates one control period (see the module documentation). Allocation-free.
     pub fn step(&mut self) {
+        self.friction.drift_step(self.settings.period, &mut self.rng);
         self.controller.compute(&self.target, &self.q_measured, &self.qd_measured, &mut self.output);
+        // The setpoints' velocity was the last command's, for this period (see `try_command`).
+        self.target.qd_desired.fill(0.0);
         let n = self.dof();
         let disturbed = self.disturbance_periods_left > 0;
         for j in 0..n {
@@ -423,7 +447,7 @@ impl Plant {
         let dt = self.settings.period / f64::from(substeps);
         for _ in 0..substeps {
             for j in 0..n {
-                let (friction, slope) = self.friction.torque_and_slope(j, self.qd[j]);
+                let (friction, slope) = self.friction.torque_and_slope(j, self.qd[j], dt);
                 self.drive[j] = self.output.tau_motor[j] + self.tau_external[j] - friction;
                 self.extra_inertia[j] = dt * slope;
             }
@@ -451,6 +475,7 @@ impl Plant {
                     v = v.max(0.0);
                     self.limit_flags[j] |= limit_flag::POSITION;
                 }
+                self.friction.advance(j, self.qd[j], v, dt);
                 self.q[j] = p;
                 self.qd[j] = v;
             }
@@ -490,7 +515,7 @@ impl Plant {
             RobotMode::Teach | RobotMode::Torque => copy_into(&mut out.q_desired, &self.q_measured),
         }
         copy_into(&mut out.tau_commanded, &self.output.tau_commanded);
-        copy_into(&mut out.tau_measured, &self.output.tau_motor);
+        copy_into(&mut out.tau_measured, &self.tau_sensed);
         copy_into(&mut out.tau_external, &self.tau_external);
         if out.limit_flags.len() != n {
             out.limit_flags.resize(n, 0);
@@ -519,6 +544,7 @@ impl Plant {
             clock,
             simulated: true,
             gravity_compensation: self.settings.gravity_compensation,
+            damping_reference: self.settings.damping_reference.to_wire(),
             max_stiffness: self.settings.max_stiffness,
             watchdog_timeout,
         }
@@ -538,6 +564,7 @@ impl Plant {
     /// Samples the measurement of the current true state.
     fn measure(&mut self) {
         let (sq, sqd) = (self.settings.noise_q, self.settings.noise_qd);
+        let resolution = self.settings.encoder_resolution;
         for j in 0..self.q.len() {
             self.q_measured[j] = self.q[j];
             self.qd_measured[j] = self.qd[j];
@@ -545,17 +572,34 @@ impl Plant {
                 let z: f64 = self.rng.sample(StandardNormal);
                 self.q_measured[j] += sq * z;
             }
+            if resolution > 0.0 {
+                self.q_measured[j] = (self.q_measured[j] / resolution).round() * resolution;
+            }
             if sqd > 0.0 {
                 let z: f64 = self.rng.sample(StandardNormal);
                 self.qd_measured[j] += sqd * z;
             }
         }
+        self.sense_torque();
     }
 
     /// The controller's output at the current state (what state 0 and a state right after a reset report).
     fn refresh_output(&mut self) {
         self.controller.compute(&self.target, &self.q_measured, &self.qd_measured, &mut self.output);
         self.limit_flags.copy_from_slice(&self.output.limit_flags);
+        self.sense_torque();
+    }
+
+    /// The torque sensors' reading of the motor torque applied: the true torque plus their noise.
+    fn sense_torque(&mut self) {
+        let noise = self.settings.torque_noise;
+        for j in 0..self.tau_sensed.len() {
+            self.tau_sensed[j] = self.output.tau_motor[j];
+            if noise > 0.0 {
+                let z: f64 = self.rng.sample(StandardNormal);
+                self.tau_sensed[j] += noise * z;
+            }
+        }
     }
 }
 

@@ -7,6 +7,7 @@
 use std::io::Cursor;
 
 use plant_sim::dynamics_cli::{self, DynamicsArgs};
+use plant_sim::model::settings::defaults;
 use serde_json::Value;
 
 const URDF: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../robot-model/data/lwr4plus.urdf");
@@ -90,13 +91,16 @@ fn armature_and_friction_flags_change_the_dynamics() {
     let full = run(&args, line).1.remove(0);
     let (m_rigid, m_full) = (&rigid["mass_matrix"][6][6], &full["mass_matrix"][6][6]);
     assert!((m_full.as_f64().unwrap() - m_rigid.as_f64().unwrap() - 0.01).abs() < 1e-15);
-    // τ gains armature·q̈ on joint 7 and f(q̇) = b q̇ + F_c tanh(q̇ / 0.01) on every joint
+    // τ gains armature·q̈ on joint 7 and the plant's default friction on every joint: the drive friction
+    // through the torque loop, on LuGre's steady sliding curve g(q̇) sign(q̇) + σ2 q̇ (at these speeds, far
+    // above the Stribeck velocity, g = F_c).
     let qd = [0.3, -0.2, 0.5, 0.1, -0.4, 0.6, 0.2];
-    let viscous = [0.2, 0.18, 0.1, 0.15, 0.12, 0.1, 0.1];
-    let coulomb = [1.0, 1.0, 1.0, 1.0, 0.4, 0.1, 0.1];
+    let link = 1.0 / (1.0 + defaults::TORQUE_LOOP_GAIN);
     let (t_rigid, t_full) = (numbers(&rigid["tau"]), numbers(&full["tau"]));
     for j in 0..7 {
-        let friction = viscous[j] * qd[j] + coulomb[j] * (qd[j] / 0.01f64).tanh();
+        let (viscous, coulomb) =
+            (defaults::LWR_DRIVE_VISCOUS[j] * link, defaults::LWR_DRIVE_COULOMB[j] * link);
+        let friction = viscous * qd[j] + coulomb * qd[j].signum();
         let armature = if j == 6 { 0.01 } else { 0.0 };
         assert!((t_full[j] - t_rigid[j] - friction - armature).abs() < 1e-12, "joint {j}");
     }

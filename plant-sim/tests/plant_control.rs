@@ -4,6 +4,7 @@
 // Joint-indexed loops read like the maths here.
 #![allow(clippy::needless_range_loop)]
 
+use plant_sim::controller::ControlTarget;
 use plant_sim::model::{ModelSettings, PlantSettings};
 use plant_sim::{CommandError, Plant};
 use protocol::msg::robot::{
@@ -19,7 +20,7 @@ fn plant_with(settings: PlantSettings) -> Plant {
 }
 
 fn plant() -> Plant {
-    plant_with(PlantSettings::default())
+    plant_with(PlantSettings::default().exact_sensors())
 }
 
 fn impedance(q: &[f64], k: f64) -> RobotCommand {
@@ -88,7 +89,9 @@ fn impedance_mode_starts_where_the_arm_is_and_follows_commands() {
     for _ in 0..2000 {
         p.step();
     }
-    assert!((p.q()[3] - goal[3]).abs() < 1e-6, "{}", p.q()[3]);
+    // ... up to the stiction dead band: the spring must overcome the breakaway friction F_s to move.
+    let breakaway = p.friction().parameters().stiction[3] * p.friction().factor(3);
+    assert!((p.q()[3] - goal[3]).abs() <= breakaway / 1000.0 + 1e-6, "{} (F_s = {breakaway} N·m)", p.q()[3]);
     // damping mapping: D_j = 2 ζ √(K M_jj(q)), M with armature, from the controller's own model
     let mut data = DynamicsData::new(p.controller_model());
     let m = dynamics::crba(p.controller_model(), &mut data, p.q_measured()).clone();
@@ -166,8 +169,12 @@ fn bad_commands_are_rejected_with_their_reason_and_counted() {
     for _ in 0..3000 {
         p.step();
     }
-    assert!((p.q()[0] - 0.25).abs() < 2e-3, "still tracking the last good command: {}", p.q()[0]);
-    // a step is always accepted and changes nothing
+    // Within the stiction band of A1 (a joint at rest holds wherever K |e| stays below its breakaway
+    // torque), with room for the other joints' coupling.
+    let band = p.friction().parameters().stiction[0] * p.friction().factor(0) / 1000.0;
+    assert!((p.q()[0] - 0.25).abs() < 1.5 * band, "still tracking the last good command: {}", p.q()[0]);
+    // a step is always accepted and changes nothing (the setpoints' velocity held for one period only)
+    let in_effect = ControlTarget { qd_desired: vec![0.0; 7], ..in_effect };
     p.apply_command(&RobotCommand::step(0)).unwrap();
     assert_eq!(p.target(), &in_effect);
     assert_eq!(p.counters().rejected, 2 + cases.len() as u32);
@@ -211,10 +218,11 @@ fn torque_mode_starts_with_zero_torque_and_teach_mode_yields_to_a_hand() {
     assert!(p.qd().iter().all(|v| v.abs() < 1e-12));
 
     // Teach: a human's 3 N·m moves the arm, below the velocity limits (the reasoning of the teach-damping
-    // default). On A7 (F_c = 0.1 N·m, viscous 0.1, teach damping 1 N·m·s/rad; ≈ 0.01 kg·m², time constant
-    // ≈ 9 ms) the terminal speed is (3 − 0.1) / 1.1 ≈ 2.64 rad/s < 3.21 rad/s. On A1 (F_c = 1 N·m, viscous
-    // 0.2) it would be (3 − 1) / 1.2 ≈ 1.67 rad/s < 1.92 rad/s, approached slowly (≈ 1.3 kg·m² and the free
-    // joints unfolding under the centrifugal force). Start both near their lower limits so 1 s / 3 s fit.
+    // default). On A7 (link-side F_c ≈ 0.23 N·m, viscous ≈ 0.28, teach damping 1 N·m·s/rad; ≈ 0.01 kg·m²,
+    // time constant ≈ 8 ms) the terminal speed is (3 − F_c) / (1 + σ2) ≈ 2.2 rad/s < 3.21 rad/s. On A1
+    // (F_c ≈ 1.05 N·m, viscous ≈ 1.3) it would be (3 − 1.05) / 2.3 ≈ 0.85 rad/s < 1.92 rad/s, approached
+    // slowly (≈ 1.3 kg·m² and the free joints unfolding under the centrifugal force). Start both near their
+    // lower limits so 1 s / 3 s fit.
     let mut start = Q0;
     start[0] = -2.8;
     start[6] = -2.9;
@@ -227,8 +235,11 @@ fn torque_mode_starts_with_zero_torque_and_teach_mode_yields_to_a_hand() {
         p.step();
     }
     let speed = p.qd()[6];
-    println!("teach: A7 speed after 1 s of 3 N·m: {speed:.4} rad/s (expected 2.9 / 1.1 = {:.4})", 2.9 / 1.1);
-    assert!((speed - 2.9 / 1.1).abs() < 0.02 * 2.9 / 1.1, "{speed}");
+    // Sliding fast (far above the Stribeck velocity) the friction is F_c + σ2 q̇, both drifting by (1 + δ).
+    let (f, k) = (p.friction().parameters(), p.friction().factor(6));
+    let terminal = (3.0 - k * f.coulomb[6]) / (1.0 + k * f.viscous[6]);
+    println!("teach: A7 speed after 1 s of 3 N·m: {speed:.4} rad/s (terminal {terminal:.4})");
+    assert!((speed - terminal).abs() < 0.02 * terminal, "{speed} vs {terminal}");
     assert!(speed < p.limits()[6].velocity);
     p.reset(&start, None).unwrap();
     p.set_mode(RobotMode::Teach);
@@ -238,8 +249,12 @@ fn torque_mode_starts_with_zero_torque_and_teach_mode_yields_to_a_hand() {
         p.step();
     }
     let speed = p.qd()[0];
-    println!("teach: A1 speed after 3 s of 3 N·m: {speed:.3} rad/s (terminal 1.67)");
-    assert!(speed > 1.0, "{speed}");
+    // A1's inertia (M_11 ≈ 2.4 kg·m² here) over its damping gives a time constant under 1 s: after 3 s
+    // the arm is near its terminal speed (only near: the inertia and the coupling change as it turns).
+    let (f, k) = (p.friction().parameters(), p.friction().factor(0));
+    let terminal = (3.0 - k * f.coulomb[0]) / (1.0 + k * f.viscous[0]);
+    println!("teach: A1 speed after 3 s of 3 N·m: {speed:.3} rad/s (terminal {terminal:.3})");
+    assert!(speed > 0.8 * terminal && speed < 1.05 * terminal, "{speed} vs {terminal}");
     assert!(speed < p.limits()[0].velocity);
     assert_eq!(p.state().q_desired, p.q_measured(), "teach reports the measured q as setpoint");
     // the hand lets go: the damping brings the arm to rest
@@ -412,7 +427,12 @@ fn reset_teleports_and_holds() {
 
 #[test]
 fn measurement_noise_is_seeded_and_has_the_configured_spread() {
-    let noisy = |seed| PlantSettings { noise_q: 1e-4, noise_qd: 1e-3, seed, ..PlantSettings::default() };
+    let noisy = |seed| PlantSettings {
+        noise_q: 1e-4,
+        noise_qd: 1e-3,
+        seed,
+        ..PlantSettings::default().exact_sensors()
+    };
     let run = |seed| {
         let mut p = plant_with(noisy(seed));
         let mut states = Vec::new();
@@ -447,7 +467,7 @@ fn gravity_model_error_and_tool_show_up_as_sag() {
             model: ModelSettings { tool_mass: 2.0, tool_offset: [0.0, 0.0, 0.1], ..ModelSettings::default() },
             gravity_model_knows_tool: knows_tool,
             gravity_model_mass_scale: mass_scale,
-            ..PlantSettings::default()
+            ..PlantSettings::default().exact_sensors()
         };
         let mut p = plant_with(settings);
         for _ in 0..3000 {
@@ -467,22 +487,22 @@ fn bad_settings_are_refused_at_creation() {
     let model = RobotModel::lwr4plus();
     let err = |s: PlantSettings| Plant::new(model.clone(), s).unwrap_err().to_string();
     assert_eq!(
-        err(PlantSettings { period: 0.0, ..PlantSettings::default() }),
+        err(PlantSettings { period: 0.0, ..PlantSettings::default().exact_sensors() }),
         "period (--period): 0 s; expected a finite value > 0"
     );
     assert_eq!(
-        err(PlantSettings { initial_q: Some(vec![0.0; 6]), ..PlantSettings::default() }),
+        err(PlantSettings { initial_q: Some(vec![0.0; 6]), ..PlantSettings::default().exact_sensors() }),
         "initial_q (--initial-q): has 6 entries; expected 7 (one per joint)"
     );
     assert_eq!(
         err(PlantSettings {
             model: ModelSettings { armature: vec![-1.0], ..ModelSettings::default() },
-            ..PlantSettings::default()
+            ..PlantSettings::default().exact_sensors()
         }),
         "armature (--armature): entry 0 = -1 kg·m²; expected a finite value ≥ 0"
     );
     assert_eq!(
-        err(PlantSettings { hold_damping: vec![0.7, 0.7], ..PlantSettings::default() }),
+        err(PlantSettings { hold_damping: vec![0.7, 0.7], ..PlantSettings::default().exact_sensors() }),
         "hold_damping (--hold-damping): has 2 entries; expected 1 (applied to every joint) or 7 (one per joint)"
     );
     // A 2-joint robot with the LWR's 7 default friction values: the error says so.
@@ -503,12 +523,15 @@ fn bad_settings_are_refused_at_creation() {
         "{e}"
     );
     // c has no inertia at all: without armature its joint cannot be accelerated
-    let rigid = PlantSettings { model: ModelSettings::rigid(), ..PlantSettings::default() };
+    let rigid = PlantSettings { model: ModelSettings::rigid(), ..PlantSettings::default().exact_sensors() };
     let e = Plant::new(two.clone(), rigid).unwrap_err().to_string();
     assert!(e.contains("is singular at the start configuration"), "{e}");
     let p = Plant::new(
         two,
-        PlantSettings { model: ModelSettings::default().without_friction(), ..PlantSettings::default() },
+        PlantSettings {
+            model: ModelSettings::default().without_friction(),
+            ..PlantSettings::default().exact_sensors()
+        },
     );
     assert_eq!(p.unwrap().dof(), 2, "dof comes from the model");
 }
@@ -524,7 +547,7 @@ fn a_two_joint_robot_works_end_to_end() {
         <limit lower="-3" upper="3" effort="50" velocity="3"/></joint></robot>"#;
     let settings = PlantSettings {
         model: ModelSettings { viscous: vec![0.1], coulomb: vec![0.1], ..ModelSettings::default() },
-        ..PlantSettings::default()
+        ..PlantSettings::default().exact_sensors()
     };
     let mut p = Plant::new(RobotModel::from_urdf_str(text).unwrap(), settings).unwrap();
     p.set_mode(RobotMode::Impedance);

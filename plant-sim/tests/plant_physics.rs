@@ -18,7 +18,7 @@ fn energy_drift(gravity: [f64; 3], q: &[f64], qd: &[f64], substeps: u32) -> (f64
         model: ModelSettings { gravity, ..ModelSettings::default().without_friction() },
         gravity_compensation: false,
         substeps,
-        ..PlantSettings::default()
+        ..PlantSettings::default().exact_sensors()
     };
     let mut plant = Plant::new(lwr_without_limits(), settings).unwrap();
     plant.reset(q, Some(qd)).unwrap();
@@ -78,7 +78,7 @@ fn hold(stiffness: f64, gravity_compensation: bool, friction: bool, seconds: f64
         gravity_compensation,
         hold_stiffness: vec![stiffness],
         initial_q: Some(q_start.clone()),
-        ..PlantSettings::default()
+        ..PlantSettings::default().exact_sensors()
     };
     let mut plant = Plant::new(RobotModel::lwr4plus(), settings).unwrap();
     assert_eq!((plant.mode(), plant.hold_reason()), (RobotMode::Hold, HoldReason::None));

@@ -56,7 +56,12 @@ fn the_control_path_allocates_nothing() {
     // sanity: the counter works
     assert!(allocations(|| drop(std::hint::black_box(vec![1u8; 16]))) >= 1);
 
-    let settings = PlantSettings { noise_q: 1e-5, noise_qd: 1e-4, substeps: 3, ..PlantSettings::default() };
+    let settings = PlantSettings {
+        noise_q: 1e-5,
+        noise_qd: 1e-4,
+        substeps: 3,
+        ..PlantSettings::default().exact_sensors()
+    };
     let mut plant = Plant::new(RobotModel::lwr4plus(), settings).unwrap();
     let mut state = RobotState::zeroed(plant.dof());
     let q0 = [0.1, 0.5, -0.2, -1.0, 0.3, 0.6, -0.1];

@@ -211,7 +211,8 @@ fn check_reset(d: &mut Driver, q0: Vec<f64>) -> CheckOutcome {
     d.client.reset(&q0).map_err(|e| e.to_string())?;
     d.sync()?;
     let err = d.state().q.iter().zip(&q0).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-    if err > 1e-6 {
+    // A robot reports q through sensors of finite resolution (0.01° ≈ 1.7e-4 rad on the LWR's).
+    if err > 1e-3 {
         return Err(format!("after reset q differs from the request by {err:.2e} rad"));
     }
     // A reset outside the limits must be refused.

@@ -56,6 +56,10 @@ struct WorldArgs {
     /// Where each stage's log goes (`<DIR>/<stage>.log`); default: this terminal.
     #[arg(long, value_name = "DIR")]
     log_dir: Option<PathBuf>,
+    /// The simulated robot's settings (TOML; `plant-sim config` prints the defaults, docs/plant.md names
+    /// each): passed to `plant-sim run --config`.
+    #[arg(long, value_name = "FILE.toml")]
+    plant: Option<PathBuf>,
 }
 
 #[derive(Subcommand)]
@@ -77,6 +81,10 @@ enum Command {
         /// Time multipliers κ.
         #[arg(long, value_delimiter = ',', default_value = "1,2,3", value_name = "K")]
         kappa: Vec<f64>,
+        /// The torque learned from the C_high runs and fed forward in the C_low + τ_ff rows: the commanded
+        /// torque (the paper's method) or that plus C_low's damping along the motion (docs/feedforward.md).
+        #[arg(long, value_enum, default_value = "commanded")]
+        feedforward: protocol::msg::learner::Target,
     },
     /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
     /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens).
@@ -164,6 +172,13 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
             plant_args.push("--low-latency-link".to_string());
             executor_args.push("--low-latency-link".to_string());
         }
+    }
+    if let Some(p) = &args.plant {
+        anyhow::ensure!(p.is_file(), "--plant {}: no such file", p.display());
+        let p = std::fs::canonicalize(p)?;
+        let p =
+            p.to_str().ok_or_else(|| anyhow::anyhow!("--plant {}: the path is not UTF-8", p.display()))?;
+        plant_args.extend(["--config".to_string(), p.to_string()]);
     }
     if let Some(d) = &args.log_dir {
         std::fs::create_dir_all(d)?;
@@ -269,7 +284,7 @@ async fn main() -> anyhow::Result<()> {
             router.session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
             Ok(())
         }
-        Command::Paper { world: args, out, scenario, kappa } => {
+        Command::Paper { world: args, out, scenario, kappa, feedforward } => {
             let scenario = scenario.unwrap_or_else(|| {
                 let local = PathBuf::from("scenarios/default.toml");
                 if local.exists() {
@@ -285,7 +300,13 @@ async fn main() -> anyhow::Result<()> {
             );
             let world = start(&args).await?;
             let t = std::time::Instant::now();
-            let options = PaperOptions { scenario, kappas: kappa, out: out.clone() };
+            let options = PaperOptions {
+                scenario,
+                kappas: kappa,
+                out: out.clone(),
+                feedforward,
+                plant_config: args.plant.clone(),
+            };
             let bar = ProgressLine::new();
             let (result, files) = run_and_report(&world, &options, |p| bar.step(p)).await?;
             bar.finish(t.elapsed());

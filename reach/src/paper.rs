@@ -9,7 +9,7 @@ use std::time::Duration;
 use protocol::client::{DbClient, ExecutorClient, LearnerClient, PlannerClient};
 use protocol::msg::db::{BuildRequest, BuildStatus};
 use protocol::msg::executor::{Controller, RunJob, RunOptions, RunSamples};
-use protocol::msg::learner::LearnRequest;
+use protocol::msg::learner::{LearnRequest, Target};
 use protocol::msg::planner::{Endpoint, LevelChoice, PlanReply, PlanRequest};
 use protocol::msg::robot::RobotInfo;
 use protocol::query::get_json;
@@ -28,6 +28,10 @@ pub struct PaperOptions {
     pub scenario: PathBuf,
     pub kappas: Vec<f64>,
     pub out: PathBuf,
+    /// The torque the C_low + τ_ff rows feed forward.
+    pub feedforward: Target,
+    /// The plant configuration the simulator was started with (`None`: its defaults).
+    pub plant_config: Option<PathBuf>,
 }
 
 /// One acceptance check of the report.
@@ -52,6 +56,8 @@ pub struct Trace {
 /// What the experiment produced.
 pub struct PaperResult {
     pub rows: Vec<Row>,
+    /// The torque the C_low + τ_ff rows fed forward.
+    pub feedforward: Target,
     pub checks: Vec<Check>,
     pub plans: Vec<(String, PlanReply)>,
     /// The runs of Figs. 3-6: the demonstrated movements with every controller at κ = 1, the synthesized
@@ -117,6 +123,7 @@ pub async fn run_paper(
     for m in movements {
         tell(format!("learning the torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas));
         let mut req = LearnRequest::new(m.name.clone(), o.kappas.clone());
+        req.target = o.feedforward;
         req.options.reset_to_start = true;
         learn(&learner, &req).await?;
     }
@@ -131,7 +138,7 @@ pub async fn run_paper(
             keep(task, false, c, 1.0, &mut job);
             let t = tracking(&mut job, task)?;
             sums[i] = t.sum_mean;
-            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa: 1.0, tracking: t });
+            rows.push(Row::new(task, c, None, 1.0, t));
         }
         for &kappa in &o.kappas {
             tell(format!("{task} ({}) with C_low+tau_ff at κ = {kappa}", m.name));
@@ -143,7 +150,7 @@ pub async fn run_paper(
                 sums[2] = t.sum_mean;
                 demonstrated_ff.push(t.sum_mean);
             }
-            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
+            rows.push(Row::new(task, c, Some(o.feedforward), kappa, t));
         }
         checks.push(Check {
             what: format!("{task}: Σ C_low / Σ C_high"),
@@ -190,7 +197,7 @@ pub async fn run_paper(
             keep(task, true, c, kappa, &mut job);
             let t = tracking(&mut job, task)?;
             sums.push(t.sum_mean);
-            rows.push(Row { task: task.into(), controller: c.as_str().into(), kappa, tracking: t });
+            rows.push(Row::new(task, c, Some(o.feedforward), kappa, t));
         }
         let worst = sums.iter().copied().fold(0.0, f64::max);
         let least = sums.iter().copied().fold(f64::INFINITY, f64::min);
@@ -208,7 +215,7 @@ pub async fn run_paper(
         });
         plans.push((task.to_string(), reply));
     }
-    Ok(PaperResult { rows, checks, plans, traces })
+    Ok(PaperResult { rows, feedforward: o.feedforward, checks, plans, traces })
 }
 
 /// What `reach paper` wrote.
@@ -246,8 +253,13 @@ pub async fn run_and_report(
     let (recorded, result) = tokio::join!(recording, experiment);
     let result = result?;
     let traffic = recorded?;
-    let mut files = crate::report::write(&o.out, &result.rows, &summary(&result))
-        .map_err(|source| Error::Io { what: "writing the report to", path: o.out.clone(), source })?;
+    let text = format!("{}\n{}", summary(&result), method_and_departures(&result));
+    let mut files = crate::report::write(&o.out, &result.rows, &text).map_err(|source| Error::Io {
+        what: "writing the report to",
+        path: o.out.clone(),
+        source,
+    })?;
+    files.push(write_plant_config(&o.out, o.plant_config.as_deref())?);
     // The figures draw the robot the experiment ran on: the URDF its info serves.
     let info: RobotInfo =
         get_json::<(), _>(&world.session, &world.keys.info(), None, Duration::from_secs(10))
@@ -257,6 +269,28 @@ pub async fn run_and_report(
     files.extend(figures::write_paper_figures(&o.out, &model, &paper_figures(&result.traces))?);
     files.push(traffic.path.clone());
     Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
+}
+
+/// `plant.toml` in `out`: the simulator's settings in full, as `plant-sim config` resolves the
+/// configuration it was started with (its defaults without one).
+fn write_plant_config(out: &std::path::Path, config: Option<&std::path::Path>) -> Result<PathBuf> {
+    let what = "the plant configuration (plant-sim config)";
+    let mut cmd = std::process::Command::new(crate::stages::binary("plant-sim")?);
+    cmd.arg("config");
+    if let Some(c) = config {
+        cmd.arg("--config").arg(c);
+    }
+    let run = cmd.output().map_err(|e| Error::failed(what, e.to_string()))?;
+    if !run.status.success() {
+        return Err(Error::failed(what, String::from_utf8_lossy(&run.stderr).trim().to_string()));
+    }
+    let path = out.join("plant.toml");
+    std::fs::write(&path, &run.stdout).map_err(|source| Error::Io {
+        what: "writing the plant configuration to",
+        path: path.clone(),
+        source,
+    })?;
+    Ok(path)
 }
 
 /// Figs. 3-6 from the experiment's runs: e(t) of Task1 and Task2 with each controller at κ = 1 (Fig. 3),
@@ -295,6 +329,109 @@ pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
         paths,
         time_axis: TimeAxis::Seconds,
     }
+}
+
+/// Σ of the means of `task` under `controller` at κ in `rows`.
+fn row_sum(rows: &[Row], task: &str, controller: &str, kappa: f64) -> Option<f64> {
+    rows.iter()
+        .find(|r| r.task == task && r.controller == controller && (r.kappa - kappa).abs() < 1e-9)
+        .map(|r| r.tracking.sum_mean)
+}
+
+/// The paper's Σ of the means of `task` under `controller` at κ.
+fn paper_sum(task: &str, controller: &str, kappa: f64) -> Option<f64> {
+    crate::report::paper_value(task, controller, kappa, "mean").map(|(_, s)| s)
+}
+
+/// How the rows were made and, in words, where their numbers depart from the paper's and why.
+pub fn method_and_departures(result: &PaperResult) -> String {
+    let (high, low, ff) = ("C_high", "C_low", "C_low+tau_ff");
+    let mut s = String::from("## How the rows were made\n\n");
+    s += &match result.feedforward {
+        Target::Commanded => "- The C_low + τ_ff rows feed forward the torque the C_high runs **commanded**, learned as \
+                              a torque DMP per κ: **the paper's method** (section II-B, eq. 13).\n"
+            .to_string(),
+        Target::LowGainCompensated => "- The C_low + τ_ff rows feed forward the **compensated** torque (the commanded \
+                                       torque plus C_low's damping along the motion, docs/feedforward.md): ours, not \
+                                       the paper's; `reach paper --feedforward commanded` runs the paper's.\n"
+            .to_string(),
+    };
+    s += "- The robot is plant-sim (its settings in `plant.toml` beside this file, their sources in docs/plant.md). \
+          Its unpublished settings were chosen on the **calibration rows** only (C_high and C_low of Task1 and \
+          Task2: `plant-calibrate`); every other row is a prediction.\n\n";
+    s += "## Where the numbers depart from the paper's\n\n";
+    let pair = |task: &str, a: &str, b: &str| -> Option<(f64, f64)> {
+        Some((
+            row_sum(&result.rows, task, a, 1.0)? / row_sum(&result.rows, task, b, 1.0)?,
+            paper_sum(task, a, 1.0)? / paper_sum(task, b, 1.0)?,
+        ))
+    };
+    let mut line = |what: &str, ours: Vec<String>, paper: Vec<String>, why: &str| {
+        s += &format!("- {what}: ours {}, the paper's {}. {why}\n", ours.join(" / "), paper.join(" / "));
+    };
+    let tasks = ["Task1", "Task2"];
+    let sums = |c: &str| -> Vec<String> {
+        tasks.iter().filter_map(|t| row_sum(&result.rows, t, c, 1.0)).map(|v| format!("{v:.2}")).collect()
+    };
+    let papers = |c: &str| -> Vec<String> {
+        tasks.iter().filter_map(|t| paper_sum(t, c, 1.0)).map(|v| format!("{v}")).collect()
+    };
+    let ratios = |a: &str, b: &str, paper: bool| -> Vec<String> {
+        tasks
+            .iter()
+            .filter_map(|t| pair(t, a, b))
+            .map(|(o, p)| format!("{:.1}", if paper { p } else { o }))
+            .collect()
+    };
+    line(
+        "Σ C_high (Task1 / Task2)",
+        sums(high),
+        papers(high),
+        "Calibration rows: the two arms track alike under the stiff controller, movements that are not the \
+         paper's (its joint paths are not published) set the per-joint split.",
+    );
+    line(
+        "Σ C_low / Σ C_high",
+        ratios(low, high, false),
+        ratios(low, high, true),
+        "Calibration rows. In the simulated arm every joint's error is of the torque type (friction, inertia: \
+         e ≈ Δτ/K, which grows 20² = 400x from C_high to C_low); the paper's joint 1 behaves so (366x), but its \
+         joints 2-7 keep under C_high a floor that does not scale with the gain (q4: 1.89 under C_high, 41.9 \
+         under C_low, 22x), for which the model has no physical source (docs/plant.md).",
+    );
+    line(
+        "Σ C_low / Σ (C_low + τ_ff) at κ = 1",
+        ratios(low, ff, false),
+        ratios(low, ff, true),
+        "A prediction. The simulated arm repeats itself closely from run to run (friction drifting by 5 %, \
+         near-exact sensors), so the learned torque removes nearly all of C_low's error; the real arm's C_low + \
+         τ_ff rows are 7-13x its own C_high rows, a run-to-run variation the model does not have.",
+    );
+    let demo: Vec<f64> = tasks.iter().filter_map(|t| row_sum(&result.rows, t, ff, 1.0)).collect();
+    let demo = demo.iter().sum::<f64>() / demo.len().max(1) as f64;
+    let paper_demo = tasks.iter().filter_map(|t| paper_sum(t, ff, 1.0)).sum::<f64>() / 2.0;
+    let synth = |paper: bool| -> Vec<String> {
+        ["Task12", "Task21"]
+            .iter()
+            .filter_map(|t| {
+                if paper {
+                    paper_sum(t, ff, 1.0).map(|v| v / paper_demo)
+                } else {
+                    row_sum(&result.rows, t, ff, 1.0).map(|v| v / demo)
+                }
+            })
+            .map(|v| format!("{v:.2}"))
+            .collect()
+    };
+    line(
+        "Synthesized / demonstrated Σ at κ = 1 (Task12 / Task21, C_low + τ_ff)",
+        synth(false),
+        synth(true),
+        "A prediction. The synthesized movement's torque is stitched from the demonstrations' at the switch; \
+         beside demonstrations that the simulated arm repeats almost exactly, that stitch is the largest error \
+         left.",
+    );
+    s
 }
 
 /// The summary above Table I in the report (and on the terminal).

@@ -5,7 +5,8 @@
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use protocol::msg::executor::TrackingSummary;
+use protocol::msg::executor::{Controller, TrackingSummary};
+use protocol::msg::learner::Target;
 
 /// The paper's Table I (copied from the seed's reference data).
 pub const PAPER_TABLE1: &str = include_str!("../data/paper_table1.csv");
@@ -15,8 +16,34 @@ pub const PAPER_TABLE1: &str = include_str!("../data/paper_table1.csv");
 pub struct Row {
     pub task: String,
     pub controller: String,
+    /// What the row fed forward: `none` (C_high, C_low), `commanded` (the paper's method) or
+    /// `compensated` ([`Target::label`]).
+    pub feedforward: String,
     pub kappa: f64,
     pub tracking: TrackingSummary,
+}
+
+impl Row {
+    /// A row of `controller`'s run, which fed forward the torque learned as `target` if it feeds any.
+    pub fn new(
+        task: &str,
+        controller: Controller,
+        target: Option<Target>,
+        kappa: f64,
+        tracking: TrackingSummary,
+    ) -> Self {
+        let feedforward = match (controller.uses_feedforward(), target) {
+            (true, Some(t)) => t.label(),
+            _ => "none",
+        };
+        Row {
+            task: task.into(),
+            controller: controller.as_str().into(),
+            feedforward: feedforward.into(),
+            kappa,
+            tracking,
+        }
+    }
 }
 
 /// The paper's value for (task, controller, κ, stat), as (per joint, sum).
@@ -49,7 +76,7 @@ pub fn table_csv(rows: &[Row]) -> String {
     for j in 1..=dof {
         let _ = write!(s, ",q{j}");
     }
-    s.push_str(",sum\n");
+    s.push_str(",sum,feedforward\n");
     for r in rows {
         for (stat, values, sum) in
             [("mean", &r.tracking.mean, r.tracking.sum_mean), ("std", &r.tracking.std, r.tracking.sum_std)]
@@ -58,7 +85,7 @@ pub fn table_csv(rows: &[Row]) -> String {
             for v in values {
                 let _ = write!(s, ",{v:.4}");
             }
-            let _ = writeln!(s, ",{sum:.4}");
+            let _ = writeln!(s, ",{sum:.4},{}", r.feedforward);
         }
     }
     s
@@ -71,11 +98,11 @@ pub fn table_markdown(rows: &[Row]) -> String {
     for j in 1..=dof {
         let _ = write!(s, " q{j} |");
     }
-    s.push_str(" Σ | paper Σ |\n|---|---|---|---|");
+    s.push_str(" Σ | paper Σ | feedforward |\n|---|---|---|---|");
     for _ in 0..dof {
         s.push_str("---|");
     }
-    s.push_str("---|---|\n");
+    s.push_str("---|---|---|\n");
     for r in rows {
         for (stat, values, sum) in
             [("mean", &r.tracking.mean, r.tracking.sum_mean), ("std", &r.tracking.std, r.tracking.sum_std)]
@@ -93,7 +120,7 @@ pub fn table_markdown(rows: &[Row]) -> String {
                 }
             }
             let paper_sum = paper.map_or("—".to_string(), |(_, p)| format!("{p}"));
-            let _ = writeln!(s, " **{sum:.2}** | {paper_sum} |");
+            let _ = writeln!(s, " **{sum:.2}** | {paper_sum} | {} |", r.feedforward);
         }
     }
     s
@@ -126,6 +153,7 @@ mod tests {
         Row {
             task: task.into(),
             controller: c.into(),
+            feedforward: if c == "C_low+tau_ff" { "commanded" } else { "none" }.into(),
             kappa: 1.0,
             tracking: TrackingSummary {
                 samples: 10,
@@ -144,8 +172,13 @@ mod tests {
         let paper_header = PAPER_TABLE1.lines().find(|l| l.starts_with("task,")).unwrap();
         let ours = table_csv(&[row("Task1", "C_low+tau_ff")]);
         let mut lines = ours.lines();
-        assert_eq!(lines.next().unwrap(), paper_header);
-        assert!(lines.next().unwrap().starts_with("Task1,C_low+tau_ff,1,mean,1.0000"));
+        // The paper's columns, then which torque the row fed forward.
+        assert_eq!(lines.next().unwrap(), format!("{paper_header},feedforward"));
+        let mean = lines.next().unwrap();
+        assert!(
+            mean.starts_with("Task1,C_low+tau_ff,1,mean,1.0000") && mean.ends_with(",7.0000,commanded"),
+            "{mean}"
+        );
         assert!(lines.next().unwrap().starts_with("Task1,C_low+tau_ff,1,std,0.5000"));
     }
 
@@ -156,6 +189,6 @@ mod tests {
         assert!(paper_value("Task9", "C_high", 1.0, "mean").is_none());
         let md = table_markdown(&[row("Task1", "C_high")]);
         assert!(md.contains("| Task1 | C_high | 1 | mean | 1.000 (0.306) |"), "{md}");
-        assert!(md.contains("**7.00** | 5.64 |"), "{md}");
+        assert!(md.contains("**7.00** | 5.64 | none |"), "{md}");
     }
 }

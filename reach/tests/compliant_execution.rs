@@ -129,6 +129,16 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
     let r = e.remote().unwrap();
     assert_eq!(r.kind, "not_learned");
     assert!(r.error.contains("[1.0, 2.0, 3.0]"), "{}", r.error);
+    // The learner's clear errors: a request it refuses at once, an unknown job, and a job for a CMP that
+    // does not exist, which fails with the reason.
+    let e = learner.start(&LearnRequest::new(name.as_str(), vec![])).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "bad_request", "{e}");
+    let e = learner.status(999).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "unknown_id", "{e}");
+    let job = learner.learn(&learn_request("nope"), Duration::from_secs(30), |_| {}).await.unwrap();
+    assert_eq!(job.status, JobStatus::Failed, "{job:?}");
+    assert!(job.error.as_deref().unwrap_or("").contains("nope"), "{job:?}");
+
     world.plant.stop();
     tokio::time::sleep(Duration::from_millis(300)).await;
     let e = exec.start(&req(name, 1.0, Controller::High)).await.unwrap_err();

@@ -8,6 +8,9 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
     let root = reach::stages::workspace_root();
+    // A plant configuration as a user writes one: one setting, the defaults for the rest.
+    let plant = dir.path().join("plant.toml");
+    std::fs::write(&plant, "seed = 3\n").unwrap();
     let run = Command::new(env!("CARGO_BIN_EXE_reach"))
         .args([
             "paper",
@@ -17,6 +20,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
             dir.path().join("data").to_str().unwrap(),
         ])
         .args(["--listen", "tcp/127.0.0.1:0"])
+        .args(["--plant", plant.to_str().unwrap()])
         .args(["--rerun", dir.path().join("paper.rrd").to_str().unwrap()])
         .current_dir(&root)
         .env("RUST_LOG", "warn")
@@ -28,7 +32,15 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     let csv = std::fs::read_to_string(out.join("table1.csv")).unwrap();
     let paper = reach::report::PAPER_TABLE1;
     let header = |t: &str| t.lines().find(|l| l.starts_with("task,")).unwrap().to_string();
-    assert_eq!(header(&csv), header(paper));
+    // The paper's columns, then which torque each row fed forward.
+    assert_eq!(header(&csv), format!("{},feedforward", header(paper)));
+    for l in csv.lines().skip(1) {
+        let ff = if l.contains(",C_low+tau_ff,") { ",commanded" } else { ",none" };
+        assert!(l.ends_with(ff), "{l}");
+    }
+    // The plant it ran on, in full: the given setting and every default.
+    let used = std::fs::read_to_string(out.join("plant.toml")).unwrap();
+    assert!(used.contains("seed = 3") && used.contains("torque_loop_gain"), "{used}");
     // Task1/Task2: C_high, C_low at κ 1 and C_low + τ_ff at κ 1-3; Task12/Task21 at κ 1-3; mean and std each.
     assert_eq!(csv.lines().count(), 1 + 2 * (2 * 5 + 2 * 3));
     for label in [
@@ -43,7 +55,12 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         let line = stdout.lines().find(|l| l.contains(check)).unwrap();
         assert!(line.ends_with("| ok |"), "{line}");
     }
-    assert!(std::fs::read_to_string(out.join("table1.md")).unwrap().contains("(0.306)"));
+    let md = std::fs::read_to_string(out.join("table1.md")).unwrap();
+    assert!(md.contains("(0.306)"));
+    assert!(
+        md.contains("the paper's method") && md.contains("Where the numbers depart from the paper's"),
+        "{md}"
+    );
 
     // Figs. 3-6 as PNG files that decode (their content is tested in reach::figures).
     for fig in

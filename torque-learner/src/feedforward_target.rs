@@ -1,27 +1,20 @@
 //! The torque signal τ_j(t) that eq. 13 learns, from one high-gain (C_high) run.
 //!
-//! The paper learns "the control torque τ_ff produced by the high gain feedback controller". The robot's
-//! joint-impedance law is τ = K(q_d − q) − D q̇ + τ_ff (eqs. 9, 14) with the damping on the *measured*
-//! velocity, D = 2ζ√(K m_jj(q)) (KUKA's normalised damping; plant-sim's too). Along the C_high run the
-//! commanded torque τ_cmd equals the torque the motion needed (inverse dynamics plus friction, gravity
-//! being compensated by the robot) — the arm moved exactly under it. Fed forward under C_low, that torque
-//! alone still meets C_low's own damping −D_low q̇, which drags the arm behind: the residual error is
-//! e ≈ D_low q̇ / K_low = 2ζ q̇ √(m_jj / K_low), √20 ≈ 4.5x larger than C_high's damping lag.
+//! The paper learns "the control torque τ_ff produced by the high gain feedback controller":
+//! [`Target::Commanded`] (the default) is that torque, τ_cmd(t) as the robot reports it. Along the C_high
+//! run τ_cmd is exactly the torque the motion needed beyond the robot's own gravity compensation (the arm
+//! moved under it).
 //!
-//! Measured on the simulated LWR (docs/feedforward.md, `plant-sim/examples/feedforward_study.rs`):
-//! with the literal commanded torque, C_low + τ_ff improves on C_low only 1.3-2.8x (1.0x with friction
-//! off, i.e. the whole residual is that damping lag), far from the paper's 6.6-8.7x.
+//! [`Target::LowGainCompensated`] adds the damping torque C_low will apply along the same motion,
+//! recovered from the impedance law τ_cmd = K (q_d − q) − D (q̇ − α q̇_d) + τ_ff itself, model-free:
 //!
-//! [`Target::LowGainCompensated`] (the default) therefore adds the damping torque C_low will apply along
-//! the same motion, so that C_low's damping effectively acts on the velocity error:
+//! τ_j(t) = τ_cmd,j(t) + √(K_low / K_high) · (K_high (q_d − q) + τ_ff − τ_cmd),
 //!
-//! τ_j(t) = τ_cmd,j(t) + D_low,j q̇_j(t),  with  D_low q̇ = √(K_low / K_high) · D_high q̇
-//!        = √(K_low / K_high) · (K_high (q_d − q) − τ_cmd)
-//!
-//! — every term comes from the published robot state and the gains the run used: model-free, as the house
-//! rules require, and valid for any robot whose normalised damping scales with √K (it is the same ζ and
-//! the same m_jj(q) at the same configuration). The result is tied to the C_low gains it is learned for
-//! (`low_ratio`, ζ), which the learner stores with the CMP's fit report.
+//! since the same normalised damping ζ and the same m_jj(q) give D ∝ √K. Where the robot damps the
+//! measured velocity (α = 0) this removes C_low's damping lag e ≈ 2ζ q̇ √(m_jj / K_low), which the literal
+//! torque leaves; where it damps the velocity error (α = 1, the calibrated plant) it is a small correction.
+//! The figures of both are in `docs/feedforward.md`. The result is tied to the C_low gains it is learned
+//! for (`low_ratio`, ζ), which the learner stores with the CMP's fit report.
 
 use protocol::msg::executor::{Controller, Gains, RunSamples};
 use protocol::msg::learner::Target;

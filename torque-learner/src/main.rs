@@ -46,9 +46,10 @@ struct LearnArgs {
     /// Time multipliers κ, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "1,2,3", value_name = "K")]
     kappa: Vec<f64>,
-    /// Learn the literal commanded torque instead of adding C_low's damping torque (docs/feedforward.md).
-    #[arg(long)]
-    commanded_torque: bool,
+    /// The torque learned from the C_high runs: the commanded torque (the paper's method) or that plus
+    /// C_low's damping torque along the motion (docs/feedforward.md).
+    #[arg(long, value_enum, default_value = "commanded")]
+    target: Target,
     /// C_high stiffness [N·m/rad] for every joint.
     #[arg(long, default_value_t = 1000.0, value_name = "K")]
     high_stiffness: f64,
@@ -83,7 +84,7 @@ async fn learn(args: LearnArgs) -> anyhow::Result<()> {
     let keys = args.zenoh.keys()?;
     let session = protocol::session::open(&args.zenoh).await?;
     let mut req = LearnRequest::new(args.cmp, args.kappa);
-    req.target = if args.commanded_torque { Target::Commanded } else { Target::LowGainCompensated };
+    req.target = args.target;
     req.options.reset_to_start = args.reset_to_start;
     req.options.gains.high_stiffness = vec![args.high_stiffness];
     req.options.gains.low_ratio = args.low_ratio;

@@ -28,16 +28,26 @@ pub mod schema {
     pub const LEARN_JOB: &str = "reach/LearnJob";
 }
 
-/// Which torque eq. 13 learns from a C_high run.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+/// Which torque eq. 13 learns from a C_high run (`docs/feedforward.md`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Target {
-    /// The torque the high-gain law commanded, as printed in the paper.
-    Commanded,
-    /// The commanded torque plus the low-gain controller's damping torque along the motion (default;
-    /// `docs/feedforward.md`).
+    /// The torque the high-gain law commanded: the paper's method (default).
     #[default]
+    Commanded,
+    /// The commanded torque plus the damping torque C_low applies along the C_high run's motion: exact
+    /// where a robot damps the measured velocity, a small correction where it damps the velocity error.
     LowGainCompensated,
+}
+
+impl Target {
+    /// The name a report gives the method: `commanded` (the paper's) or `compensated`.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Commanded => "commanded",
+            Self::LowGainCompensated => "compensated",
+        }
+    }
 }
 
 /// Body of `learn`.

@@ -358,6 +358,17 @@ pub struct JointLimits {
     pub effort: f64,
 }
 
+/// What a robot's joint-impedance law `τ = K (q_d − q) − D (q̇ − α q̇_d) + τ_ff` damps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DampingReference {
+    /// α = 0: the measured velocity.
+    #[default]
+    MeasuredVelocity,
+    /// α = 1: the error against the velocity of the commanded setpoints (their finite difference).
+    SetpointVelocity,
+}
+
 /// Reply of the `reach/robot/{robot}/info` queryable (JSON, schema `reach/RobotInfo`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RobotInfo {
@@ -373,6 +384,10 @@ pub struct RobotInfo {
     pub simulated: bool,
     /// Whether the robot compensates its own gravity (τ_ff need not learn it).
     pub gravity_compensation: bool,
+    /// What its joint-impedance law damps: the measured velocity or the velocity error against the
+    /// commanded setpoints' velocity.
+    #[serde(default)]
+    pub damping_reference: DampingReference,
     /// Largest accepted stiffness [N·m/rad].
     pub max_stiffness: f64,
     /// Real time: watchdog timeout [s] after which a commanding client is considered gone.
