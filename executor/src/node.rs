@@ -16,7 +16,9 @@ use primitives::Cmp;
 use protocol::client::{DbClient, RobotClient};
 use protocol::codec::{cdr_encoding, encode_cdr, CdrWriter};
 use protocol::msg::db::NewRun;
-use protocol::msg::executor::{leaf, schema, RunJob, RunOutcome, RunRequest, RunSamples, TrackingSample};
+use protocol::msg::executor::{
+    leaf, schema, Controller, Gains, RunJob, RunOutcome, RunRequest, RunSamples, TrackingSample,
+};
 use protocol::msg::ErrorReply;
 use protocol::msg::JobStatus;
 use protocol::query::{query_body, reply_result, QueryError};
@@ -85,7 +87,9 @@ impl Executor {
     }
 
     /// The CMP named `name` from the database, with a helpful error when it is not there.
-    async fn cmp(&self, name: &str) -> Result<Cmp, ErrorReply> {
+    /// The CMP and the gains its torques were learned for (`None` when its fit report names none: a
+    /// synthesized or imported CMP).
+    async fn cmp(&self, name: &str) -> Result<(Cmp, Option<Gains>), ErrorReply> {
         let rec = match self.db.cmp(name).await {
             Ok(r) => r,
             Err(QueryError::Remote { reply, .. }) if reply.kind == "unknown_id" => {
@@ -100,8 +104,11 @@ impl Executor {
             }
             Err(e) => return Err(unavailable("the database does not answer", e)),
         };
-        Cmp::from_json(&rec.body.to_string())
-            .map_err(|e| ErrorReply::new("internal", format!("the stored CMP {name:?} does not load: {e}")))
+        let cmp = Cmp::from_json(&rec.body.to_string()).map_err(|e| {
+            ErrorReply::new("internal", format!("the stored CMP {name:?} does not load: {e}"))
+        })?;
+        let learned_for = rec.fit_report.get("gains").and_then(|g| serde_json::from_value(g.clone()).ok());
+        Ok((cmp, learned_for))
     }
 
     async fn start(self: &Arc<Self>, req: RunRequest) -> Result<RunJob, ErrorReply> {
@@ -126,7 +133,23 @@ impl Executor {
                 ),
             ));
         }
-        let cmp = self.cmp(&req.cmp).await?;
+        let (cmp, learned_for) = self.cmp(&req.cmp).await?;
+        if req.controller.uses_feedforward() {
+            if let Some(learned) = &learned_for {
+                gains_match(learned, &req.options.gains, cmp.dof()).map_err(|why| {
+                    ErrorReply::new(
+                        "bad_request",
+                        format!(
+                            "the torques of CMP {:?} were learned for other gains: {why}; a feed-forward torque \
+                             matches the C_low it was learned for (learn it again for these gains, or run with \
+                             those: {})",
+                            req.cmp,
+                            serde_json::to_string(learned).unwrap_or_default()
+                        ),
+                    )
+                })?;
+            }
+        }
         if req.controller.uses_feedforward() && cmp.torque(req.kappa).is_err() {
             return Err(ErrorReply::new(
                 "not_learned",
@@ -460,4 +483,42 @@ pub async fn serve(
         }
     }
     Ok(())
+}
+
+/// Whether a run with `asked` gains executes the C_low a torque `learned` for: the same C_low stiffness on
+/// every joint and the same normalised damping (within 1e-9 relative), else the difference.
+fn gains_match(learned: &Gains, asked: &Gains, dof: usize) -> Result<(), String> {
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * a.abs().max(b.abs());
+    for j in 0..dof {
+        let (l, a) = (learned.stiffness(Controller::Low, j), asked.stiffness(Controller::Low, j));
+        if !close(l, a) {
+            return Err(format!("C_low stiffness on joint {j} is {a} N·m/rad, learned for {l}"));
+        }
+    }
+    if !close(learned.damping, asked.damping) {
+        return Err(format!("damping ζ is {}, learned for {}", asked.damping, learned.damping));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_torque_matches_only_the_c_low_it_was_learned_for() {
+        let learned = Gains::default();
+        assert_eq!(gains_match(&learned, &Gains::default(), 7), Ok(()));
+        // The same C_low from another C_high and ratio is the same controller.
+        let same = Gains { high_stiffness: vec![2000.0], low_ratio: 40.0, ..Gains::default() };
+        assert_eq!(gains_match(&learned, &same, 7), Ok(()));
+        let softer = Gains { low_ratio: 40.0, ..Gains::default() };
+        assert!(gains_match(&learned, &softer, 7).unwrap_err().contains("joint 0 is 25"));
+        let mut per_joint = vec![1000.0; 7];
+        per_joint[5] = 800.0;
+        let one_joint = Gains { high_stiffness: per_joint, ..Gains::default() };
+        assert!(gains_match(&learned, &one_joint, 7).unwrap_err().contains("joint 5"));
+        let damped = Gains { damping: 1.0, ..Gains::default() };
+        assert!(gains_match(&learned, &damped, 7).unwrap_err().contains("damping"));
+    }
 }

@@ -70,13 +70,17 @@ fn main() -> anyhow::Result<()> {
     let sum = |v: &[f64]| v.iter().sum::<f64>();
 
     println!(
-        "# plant calibration on {} ({} = Task1, {} = Task2): {} candidates, misfit = RMS log10(ours/paper) over 28 means",
+        "# plant calibration on {} ({} = Task1, {} = Task2): {} candidates, \
+         misfit = RMS log10(ours/paper) over 28 means",
         scenario.name,
         moves[0].0,
         moves[1].0,
         ranked.len()
     );
-    println!("rank | damping reference | friction | K_T | misfit | Σ C_high T1/T2 | Σ C_low T1/T2 | C_low/C_high T1/T2");
+    println!(
+        "rank | damping reference | friction | K_T | misfit | Σ C_high T1/T2 | Σ C_low T1/T2 | \
+         C_low/C_high T1/T2"
+    );
     println!(
         "paper | | | | | {:.2} / {:.2} | {:.1} / {:.1} | {:.1} / {:.1}",
         sum(&paper[0][0]),

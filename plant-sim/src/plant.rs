@@ -92,6 +92,8 @@ pub struct Plant {
     // Scratch of `step`.
     drive: Vec<f64>,
     extra_inertia: Vec<f64>,
+    /// Friction torque of the last integration step, as the step applied it: f₀ + b (q̇⁺ − q̇) [N·m].
+    friction_applied: Vec<f64>,
     q_before: Vec<f64>,
     qd_before: Vec<f64>,
 }
@@ -140,6 +142,7 @@ impl Plant {
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
             drive: vec![0.0; n],
             extra_inertia: vec![0.0; n],
+            friction_applied: vec![0.0; n],
             q_before: vec![0.0; n],
             qd_before: vec![0.0; n],
             model: plant_model,
@@ -450,6 +453,7 @@ impl Plant {
                 let (friction, slope) = self.friction.torque_and_slope(j, self.qd[j], dt);
                 self.drive[j] = self.output.tau_motor[j] + self.tau_external[j] - friction;
                 self.extra_inertia[j] = dt * slope;
+                self.friction_applied[j] = friction;
             }
             dynamics::aba_with_extra_inertia(
                 &self.model,
@@ -476,6 +480,8 @@ impl Plant {
                     self.limit_flags[j] |= limit_flag::POSITION;
                 }
                 self.friction.advance(j, self.qd[j], v, dt);
+                // What the step applied: the extra inertia dt·b on q̈ is b (q̇⁺ − q̇) of friction.
+                self.friction_applied[j] += self.extra_inertia[j] / dt * (v - self.qd[j]);
                 self.q[j] = p;
                 self.qd[j] = v;
             }
@@ -548,6 +554,11 @@ impl Plant {
             max_stiffness: self.settings.max_stiffness,
             watchdog_timeout,
         }
+    }
+
+    /// The friction torque the last integration step applied per joint [N·m] (opposing the motion).
+    pub fn friction_torque(&self) -> &[f64] {
+        &self.friction_applied
     }
 
     /// Mechanical energy of the true arm \[J\]: kinetic (rotors included) + potential.

@@ -13,7 +13,7 @@
 //! (tokio's workers, zenoh's runtimes, the control threads) inherits it.
 //!
 //! On a loaded 2-core machine this roughly halves the periods a two-process loop misses (a bare echo and
-//! reach alike: docs/BENCHMARKS.md, "Real time between processes").
+//! reach alike: docs/BENCHMARKS.md, "The control loop in real time").
 
 use std::time::Duration;
 

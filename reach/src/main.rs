@@ -41,11 +41,12 @@ struct WorldArgs {
     realtime: bool,
     /// With --realtime: run plant-sim and the executor under SCHED_FIFO at this priority, as a real
     /// robot's control processes run (they warn and run at normal priority where the OS refuses it);
-    /// 0: normal priority. See docs/BENCHMARKS.md, "Real-time priority".
+    /// 0: normal priority. See docs/BENCHMARKS.md, "The control loop in real time".
     #[arg(long, default_value_t = 50, value_name = "0-99", value_parser = clap::value_parser!(u8).range(0..=99))]
     rt_priority: u8,
     /// With --realtime: keep zenoh's default transport between the robot and the executor instead of
-    /// its low-latency one (`--low-latency-link` of both; docs/BENCHMARKS.md, "Low-latency link").
+    /// its low-latency one (`--low-latency-link` of both; docs/BENCHMARKS.md, "The control loop in real
+    /// time").
     #[arg(long)]
     default_transport: bool,
     /// Also start the Rerun monitor: `spawn` (a viewer, the `rerun` binary of `pip install

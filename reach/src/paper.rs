@@ -347,18 +347,20 @@ fn paper_sum(task: &str, controller: &str, kappa: f64) -> Option<f64> {
 pub fn method_and_departures(result: &PaperResult) -> String {
     let (high, low, ff) = ("C_high", "C_low", "C_low+tau_ff");
     let mut s = String::from("## How the rows were made\n\n");
-    s += &match result.feedforward {
-        Target::Commanded => "- The C_low + τ_ff rows feed forward the torque the C_high runs **commanded**, learned as \
-                              a torque DMP per κ: **the paper's method** (section II-B, eq. 13).\n"
-            .to_string(),
-        Target::LowGainCompensated => "- The C_low + τ_ff rows feed forward the **compensated** torque (the commanded \
-                                       torque plus C_low's damping along the motion, docs/feedforward.md): ours, not \
-                                       the paper's; `reach paper --feedforward commanded` runs the paper's.\n"
-            .to_string(),
+    s += match result.feedforward {
+        Target::Commanded => {
+            "- The C_low + τ_ff rows feed forward the torque the C_high runs **commanded**, learned as a \
+             torque DMP per κ: **the paper's method** (section II-B, eq. 13).\n"
+        }
+        Target::LowGainCompensated => {
+            "- The C_low + τ_ff rows feed forward the **compensated** torque (the commanded torque plus \
+             C_low's damping along the motion, docs/feedforward.md): ours, not the paper's; `reach paper \
+             --feedforward commanded` runs the paper's.\n"
+        }
     };
-    s += "- The robot is plant-sim (its settings in `plant.toml` beside this file, their sources in docs/plant.md). \
-          Its unpublished settings were chosen on the **calibration rows** only (C_high and C_low of Task1 and \
-          Task2: `plant-calibrate`); every other row is a prediction.\n\n";
+    s += "- The robot is plant-sim (its settings in `plant.toml` beside this file, their sources in \
+          docs/plant.md). Its unpublished settings were chosen on the **calibration rows** only (C_high and \
+          C_low of Task1 and Task2: `plant-calibrate`); every other row is a prediction.\n\n";
     s += "## Where the numbers depart from the paper's\n\n";
     let pair = |task: &str, a: &str, b: &str| -> Option<(f64, f64)> {
         Some((
@@ -394,10 +396,10 @@ pub fn method_and_departures(result: &PaperResult) -> String {
         "Σ C_low / Σ C_high",
         ratios(low, high, false),
         ratios(low, high, true),
-        "Calibration rows. In the simulated arm every joint's error is of the torque type (friction, inertia: \
-         e ≈ Δτ/K, which grows 20² = 400x from C_high to C_low); the paper's joint 1 behaves so (366x), but its \
-         joints 2-7 keep under C_high a floor that does not scale with the gain (q4: 1.89 under C_high, 41.9 \
-         under C_low, 22x), for which the model has no physical source (docs/plant.md).",
+        "Calibration rows. In the simulated arm every joint's error is of the torque type (friction, \
+         inertia: e ≈ Δτ/K, which grows 20² = 400x from C_high to C_low); the paper's joint 1 behaves so \
+         (366x), but its joints 2-7 keep under C_high a floor that does not scale with the gain (q4: 1.89 \
+         under C_high, 41.9 under C_low, 22x), for which the model has no physical source (docs/plant.md).",
     );
     line(
         "Σ C_low / Σ (C_low + τ_ff) at κ = 1",

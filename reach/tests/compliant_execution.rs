@@ -129,6 +129,13 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
     let r = e.remote().unwrap();
     assert_eq!(r.kind, "not_learned");
     assert!(r.error.contains("[1.0, 2.0, 3.0]"), "{}", r.error);
+    // A torque learned for one C_low is refused under another (here C_high / 10); C_low alone runs.
+    let mut other = req(name, 1.0, Controller::LowWithFeedForward);
+    other.options.gains.low_ratio = 10.0;
+    let e = exec.start(&other).await.unwrap_err();
+    let r = e.remote().unwrap();
+    assert_eq!(r.kind, "bad_request");
+    assert!(r.error.contains("learned for other gains") && r.error.contains("100"), "{}", r.error);
     // The learner's clear errors: a request it refuses at once, an unknown job, and a job for a CMP that
     // does not exist, which fails with the reason.
     let e = learner.start(&LearnRequest::new(name.as_str(), vec![])).await.unwrap_err();

@@ -51,6 +51,27 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     ] {
         assert!(csv.contains(label), "{label} missing");
     }
+    // The calibration targets (the plant's settings were chosen on these rows, docs/plant.md): Σ C_high
+    // ≤ 20 and Σ C_low / Σ C_high ≥ 40 for both demonstrations. The predictions are printed.
+    let sum = |label: &str| -> f64 {
+        let line = csv.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("{label} missing"));
+        line.split(',').nth(11).unwrap().parse().unwrap()
+    };
+    for task in ["Task1", "Task2"] {
+        let (high, low) = (sum(&format!("{task},C_high,1,mean")), sum(&format!("{task},C_low,1,mean")));
+        let ff = sum(&format!("{task},C_low+tau_ff,1,mean"));
+        eprintln!(
+            "{task}: Σ C_high {high:.2}, C_low / C_high {:.0}, C_low / (C_low + τ_ff) {:.0}",
+            low / high,
+            low / ff
+        );
+        assert!(high <= 20.0, "{task}: Σ C_high {high}");
+        assert!(low >= 40.0 * high, "{task}: Σ C_low {low} vs Σ C_high {high}");
+    }
+    for task in ["Task12", "Task21"] {
+        let per_kappa: Vec<f64> = (1..=3).map(|k| sum(&format!("{task},C_low+tau_ff,{k},mean"))).collect();
+        eprintln!("{task}: Σ C_low + τ_ff at κ 1, 2, 3: {per_kappa:.2?}");
+    }
     for check in ["Task1: Σ C_low / Σ C_high", "Task2: Σ C_low / Σ (C_low + τ_ff) at κ = 1"] {
         let line = stdout.lines().find(|l| l.contains(check)).unwrap();
         assert!(line.ends_with("| ok |"), "{line}");
