@@ -266,7 +266,11 @@ pub async fn run_and_report(
             .await
             .map_err(Error::query("the robot's info (for the figures' kinematics)"))?;
     let model = robot_model::RobotModel::from_urdf_str(&info.urdf)?;
-    files.extend(figures::write_paper_figures(&o.out, &model, &paper_figures(&result.traces))?);
+    files.extend(figures::write_paper_figures(
+        &o.out,
+        &model,
+        &paper_figures(&result.traces, result.feedforward),
+    )?);
     files.push(traffic.path.clone());
     Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
 }
@@ -296,14 +300,20 @@ fn write_plant_config(out: &std::path::Path, config: Option<&std::path::Path>) -
 /// Figs. 3-6 from the experiment's runs: e(t) of Task1 and Task2 with each controller at κ = 1 (Fig. 3),
 /// of Task12 and Task21 at every κ (Fig. 6), and the paths in task space (Figs. 4-5): the demonstrated
 /// movements as the executor ran them (their DMPs' desired q, C_high at κ = 1) and the synthesized ones
-/// (κ = 1).
-pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
+/// (κ = 1). The C_low + τ_ff legends name the torque fed forward (`feedforward`'s label: `commanded` is the
+/// paper's).
+pub fn paper_figures(traces: &[Trace], feedforward: Target) -> PaperFigures {
     let mut demonstrated: Vec<TaskRuns> = Vec::new();
     let mut synthesized: Vec<TaskRuns> = Vec::new();
     let mut paths = Vec::new();
     for t in traces {
         let (panels, label) = if t.synthesized {
-            (&mut synthesized, format!("κ = {}", t.kappa))
+            (&mut synthesized, format!("κ = {}, {} τ_{{ff}}", t.kappa, feedforward.label()))
+        } else if t.kappa == 1.0 && t.controller.uses_feedforward() {
+            (
+                &mut demonstrated,
+                format!("{} ({})", figures::controller_label(t.controller), feedforward.label()),
+            )
         } else if t.kappa == 1.0 {
             (&mut demonstrated, figures::controller_label(t.controller).to_string())
         } else {
