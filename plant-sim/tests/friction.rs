@@ -132,8 +132,8 @@ fn the_energy_the_arm_loses_is_the_work_of_the_friction_applied() {
         let lost = e0 - p.energy();
         println!("{law:?}: E0 {e0:.4} J, lost {lost:.4} J, friction work {work:.4} J");
         assert!(lost > 0.5 * e0, "friction must take most of the energy in 2 s: {lost} of {e0}");
-        // The integrator's own error is ~1 % of the kinetic energy over 10 s without friction
-        // (`plant_physics`); the bristles store at most F_s²/(2σ0) per joint, negligible.
-        assert!((lost - work).abs() < 0.02 * e0, "{law:?}: lost {lost} J, friction work {work} J");
+        // Measured 0.4 % apart: the integrator's own error (~1 % of the kinetic energy over 10 s without
+        // friction, `plant_physics`, so ~0.2 % over these 2 s) and the bristles' stored F_s²/(2σ0) per joint.
+        assert!((lost - work).abs() < 0.01 * e0, "{law:?}: lost {lost} J, friction work {work} J");
     }
 }

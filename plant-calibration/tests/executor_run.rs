@@ -1,7 +1,8 @@
 //! The executor's run logic without zenoh: [`executor::run::execute`] drives the simulated LWR 4+ in
 //! process, through the lockstep robot the plant calibration uses (`plant_calibration::robot`), which
 //! keeps the robot contract as `plant-sim run` does. The physics are the real plant's; only the transport
-//! is left out.
+//! is left out. It lives with the calibration tool, not in the executor's crate: the executor is
+//! model-free and depends on no simulator, not even in its tests.
 
 use executor::reference::Reference;
 use executor::run::{execute, Robot};
