@@ -82,10 +82,17 @@ enum Command {
         /// Time multipliers κ.
         #[arg(long, value_delimiter = ',', default_value = "1,2,3", value_name = "K")]
         kappa: Vec<f64>,
-        /// The torque learned from the C_high runs and fed forward in the C_low + τ_ff rows: the commanded
-        /// torque (the paper's method) or that plus C_low's damping along the motion (docs/feedforward.md).
-        #[arg(long, value_enum, default_value = "commanded")]
-        feedforward: protocol::msg::learner::Target,
+        /// The torques learned from the one set of C_high runs and fed forward in the C_low + τ_ff rows,
+        /// each executed in turn: `commanded` (the paper's method) and `low-gain-compensated` (ours: that
+        /// plus C_low's damping along the motion, docs/feedforward.md). The store keeps the last one's.
+        #[arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_value = "low-gain-compensated,commanded",
+            value_name = "METHOD"
+        )]
+        feedforward: Vec<protocol::msg::learner::Target>,
     },
     /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
     /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens).
@@ -298,6 +305,10 @@ async fn main() -> anyhow::Result<()> {
             anyhow::ensure!(
                 !kappa.is_empty() && kappa.contains(&1.0),
                 "--kappa must include 1 (Table I's κ)"
+            );
+            anyhow::ensure!(
+                (1..feedforward.len()).all(|i| !feedforward[..i].contains(&feedforward[i])),
+                "--feedforward names a method twice"
             );
             let world = start(&args).await?;
             let t = std::time::Instant::now();

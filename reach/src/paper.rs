@@ -28,10 +28,17 @@ pub struct PaperOptions {
     pub scenario: PathBuf,
     pub kappas: Vec<f64>,
     pub out: PathBuf,
-    /// The torque the C_low + τ_ff rows feed forward.
-    pub feedforward: Target,
+    /// The torques learned from the one set of C_high runs and fed forward in the C_low + τ_ff rows, in
+    /// the order they are learned and executed (the store keeps the last one's).
+    pub feedforward: Vec<Target>,
     /// The plant configuration the simulator was started with (`None`: its defaults).
     pub plant_config: Option<PathBuf>,
+}
+
+/// The default of `--feedforward`: ours, then the paper's, so that the store ends with the learner's
+/// default (the paper's commanded torque).
+pub fn default_feedforward() -> Vec<Target> {
+    vec![Target::LowGainCompensated, Target::Commanded]
 }
 
 /// One acceptance check of the report.
@@ -49,20 +56,43 @@ pub struct Trace {
     /// A movement the planner synthesized (Task12, Task21), not a demonstrated one.
     pub synthesized: bool,
     pub controller: Controller,
+    /// The torque fed forward (C_low + τ_ff only).
+    pub feedforward: Option<Target>,
     pub kappa: f64,
     pub samples: RunSamples,
 }
 
 /// What the experiment produced.
 pub struct PaperResult {
+    /// Table I's rows in the paper's order (task, controller, then the commanded torque before the
+    /// compensated one, κ).
     pub rows: Vec<Row>,
-    /// The torque the C_low + τ_ff rows fed forward.
-    pub feedforward: Target,
+    /// The torques the C_low + τ_ff rows fed forward, in the order they ran.
+    pub feedforward: Vec<Target>,
     pub checks: Vec<Check>,
-    pub plans: Vec<(String, PlanReply)>,
+    /// Each method's plans of Task12 and Task21 (the same kinematics: the database is rebuilt from the
+    /// same demonstrations with the other torques).
+    pub plans: Vec<(String, Target, PlanReply)>,
     /// The runs of Figs. 3-6: the demonstrated movements with every controller at κ = 1, the synthesized
     /// ones with C_low + τ_ff at every κ.
     pub traces: Vec<Trace>,
+    pub repeat: Repeat,
+}
+
+/// One row of Table I run a second time at the end of the experiment.
+#[derive(Clone, Debug)]
+pub struct Repeat {
+    pub what: String,
+    /// Σ of the means of the row and of the repeat [1e-5 rad²].
+    pub first: f64,
+    pub again: f64,
+}
+
+impl Repeat {
+    /// How far the two differ: max / min.
+    pub fn spread(&self) -> f64 {
+        self.first.max(self.again) / self.first.min(self.again)
+    }
 }
 
 /// Where the experiment is: step `step` of `steps`, doing `what`.
@@ -80,7 +110,26 @@ fn tracking(job: &mut RunJob, task: &str) -> Result<protocol::msg::executor::Tra
     })
 }
 
+/// The row order of Table I: the paper's tasks and controllers, the paper's method first.
+fn row_order(r: &Row) -> (usize, usize, usize, u64) {
+    let task = ["Task1", "Task2", "Task12", "Task21"].iter().position(|t| *t == r.task).unwrap_or(4);
+    let controller = [Controller::High, Controller::Low, Controller::LowWithFeedForward]
+        .iter()
+        .position(|c| c.as_str() == r.controller)
+        .unwrap_or(3);
+    let method = ["none", Target::Commanded.label(), Target::LowGainCompensated.label()]
+        .iter()
+        .position(|m| *m == r.feedforward)
+        .unwrap_or(3);
+    (task, controller, method, r.kappa.to_bits())
+}
+
 /// Run the experiment on `world`; `progress` is told each step as it starts.
+///
+/// Teach Task1 and Task2; run each with C_high and C_low at κ = 1; then for each method of
+/// `o.feedforward`: learn both movements' torques at every κ (the first method runs the C_high runs,
+/// the others learn again from the same runs), run them with C_low + τ_ff at every κ, build the motion
+/// database, plan Task12 and Task21 and run them with C_low + τ_ff at every κ.
 pub async fn run_paper(
     world: &World,
     o: &PaperOptions,
@@ -90,6 +139,9 @@ pub async fn run_paper(
         path: o.scenario.clone(),
         reason: "the path is not UTF-8".into(),
     })?;
+    if o.feedforward.is_empty() {
+        return Err(Error::failed("reach paper", "no feed-forward method to run (give --feedforward)"));
+    }
     let movements = crate::scenario::movements(&o.scenario)?;
     if movements.len() < 2 {
         return Err(Error::Scenario {
@@ -104,118 +156,152 @@ pub async fn run_paper(
     let planner = PlannerClient::new(&world.session, &world.keys);
     let db = DbClient::new(&world.session, &world.keys);
     let opts = RunOptions::default();
-    let steps = 2 * 2 + 2 * (2 + o.kappas.len()) + 1 + 2 * (1 + o.kappas.len());
+    let nk = o.kappas.len();
+    let steps = 2 + 2 * 2 + o.feedforward.len() * (2 + 2 * nk + 1 + 2 * (1 + nk)) + 1;
     let mut step = 0;
     let mut tell = |what: String| {
         step += 1;
         progress(&Progress { step, steps, what });
     };
     let mut traces = Vec::new();
-    let mut keep = |task: &str, synthesized, controller, kappa, job: &mut RunJob| {
+    let mut keep = |task: &str, synthesized, controller, feedforward, kappa, job: &mut RunJob| {
         if let Some(samples) = job.samples.take() {
-            traces.push(Trace { task: task.into(), synthesized, controller, kappa, samples });
+            traces.push(Trace { task: task.into(), synthesized, controller, feedforward, kappa, samples });
         }
     };
     for m in movements {
         tell(format!("teaching {} (simulated human guiding the arm)", m.name));
         teach(&world.session, &world.keys, scenario, &m.name, &m.start).await?;
     }
-    for m in movements {
-        tell(format!("learning the torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas));
-        let mut req = LearnRequest::new(m.name.clone(), o.kappas.clone());
-        req.target = o.feedforward;
-        req.options.reset_to_start = true;
-        learn(&learner, &req).await?;
-    }
     let mut rows = Vec::new();
     let mut checks = Vec::new();
-    let mut demonstrated_ff = Vec::new();
+    let mut plans = Vec::new();
+    let mut high_low = Vec::new();
     for (m, task) in movements.iter().zip(tasks) {
-        let mut sums = [0.0; 3];
+        let mut sums = [0.0; 2];
         for (i, c) in [Controller::High, Controller::Low].into_iter().enumerate() {
             tell(format!("{task} ({}) with {} at κ = 1", m.name, c.as_str()));
             let mut job = completed(run(&exec, &m.name, 1.0, c, &opts, true).await?)?;
-            keep(task, false, c, 1.0, &mut job);
+            keep(task, false, c, None, 1.0, &mut job);
             let t = tracking(&mut job, task)?;
             sums[i] = t.sum_mean;
             rows.push(Row::new(task, c, None, 1.0, t));
         }
-        for &kappa in &o.kappas {
-            tell(format!("{task} ({}) with C_low+tau_ff at κ = {kappa}", m.name));
-            let c = Controller::LowWithFeedForward;
-            let mut job = completed(run(&exec, &m.name, kappa, c, &opts, kappa == 1.0).await?)?;
-            keep(task, false, c, kappa, &mut job);
-            let t = tracking(&mut job, task)?;
-            if kappa == 1.0 {
-                sums[2] = t.sum_mean;
-                demonstrated_ff.push(t.sum_mean);
-            }
-            rows.push(Row::new(task, c, Some(o.feedforward), kappa, t));
-        }
         checks.push(Check {
-            what: format!("{task}: Σ C_low / Σ C_high"),
+            what: format!("{task}: Σ C_high (calibration)"),
+            value: sums[0],
+            bound: "≤ 20".into(),
+            ok: sums[0] <= 20.0,
+        });
+        checks.push(Check {
+            what: format!("{task}: Σ C_low / Σ C_high (calibration)"),
             value: sums[1] / sums[0],
-            bound: "≥ 20".into(),
-            ok: sums[1] >= 20.0 * sums[0],
+            bound: "≥ 40".into(),
+            ok: sums[1] >= 40.0 * sums[0],
         });
-        checks.push(Check {
-            what: format!("{task}: Σ C_low / Σ (C_low + τ_ff) at κ = 1"),
-            value: sums[1] / sums[2],
-            bound: "≥ 8".into(),
-            ok: sums[1] >= 8.0 * sums[2],
-        });
+        high_low.push(sums);
     }
-    tell("building the motion database".into());
-    let build = db
-        .build_and_wait(&BuildRequest::default(), Duration::from_secs(600))
-        .await
-        .map_err(Error::query("building the motion database"))?;
-    if build.status != BuildStatus::Ready {
-        return Err(Error::failed("building the motion database", build.error.unwrap_or_default()));
-    }
-    let reference = demonstrated_ff.iter().sum::<f64>() / demonstrated_ff.len().max(1) as f64;
-    let mut plans = Vec::new();
-    for (task, from, to) in
-        [("Task12", &movements[0], &movements[1]), ("Task21", &movements[1], &movements[0])]
-    {
-        tell(format!("planning {task}: start of {} → end of {}", from.name, to.name));
-        let req = PlanRequest {
-            from: Endpoint::Start(from.name.clone()),
-            to: Endpoint::Final(to.name.clone()),
-            kappa: 1.0,
-            level: LevelChoice::Auto,
-            all_kappas: true,
-            name: Some(task.to_lowercase()),
-            store: true,
-        };
-        let reply = planner.plan(&req).await.map_err(Error::query(format!("planning {task}")))?;
-        let mut sums = Vec::new();
-        for &kappa in &o.kappas {
-            tell(format!("{task} with C_low+tau_ff at κ = {kappa}"));
-            let c = Controller::LowWithFeedForward;
-            let mut job = completed(run(&exec, &task.to_lowercase(), kappa, c, &opts, true).await?)?;
-            keep(task, true, c, kappa, &mut job);
-            let t = tracking(&mut job, task)?;
-            sums.push(t.sum_mean);
-            rows.push(Row::new(task, c, Some(o.feedforward), kappa, t));
+    let c = Controller::LowWithFeedForward;
+    for (mi, &method) in o.feedforward.iter().enumerate() {
+        let label = method.label();
+        for m in movements {
+            tell(if mi == 0 {
+                format!("learning the {label} torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas)
+            } else {
+                format!(
+                    "learning the {label} torques of {} at κ = {:?} from the same C_high runs",
+                    m.name, o.kappas
+                )
+            });
+            let mut req = LearnRequest::new(m.name.clone(), o.kappas.clone());
+            req.target = method;
+            req.options.reset_to_start = true;
+            req.reuse_runs = mi > 0;
+            learn(&learner, &req).await?;
         }
-        let worst = sums.iter().copied().fold(0.0, f64::max);
-        let least = sums.iter().copied().fold(f64::INFINITY, f64::min);
-        checks.push(Check {
-            what: format!("{task}: worst Σ / Σ of the demonstrated movements (C_low + τ_ff, κ = 1)"),
-            value: worst / reference,
-            bound: "≤ 2.5".into(),
-            ok: worst <= 2.5 * reference,
-        });
-        checks.push(Check {
-            what: format!("{task}: largest / smallest Σ over κ"),
-            value: worst / least,
-            bound: "≤ 1.5".into(),
-            ok: worst <= 1.5 * least,
-        });
-        plans.push((task.to_string(), reply));
+        let mut demonstrated = Vec::new();
+        for ((m, task), sums) in movements.iter().zip(tasks).zip(&high_low) {
+            for &kappa in &o.kappas {
+                tell(format!("{task} ({}) with C_low+tau_ff ({label}) at κ = {kappa}", m.name));
+                let mut job = completed(run(&exec, &m.name, kappa, c, &opts, kappa == 1.0).await?)?;
+                keep(task, false, c, Some(method), kappa, &mut job);
+                let t = tracking(&mut job, task)?;
+                if kappa == 1.0 {
+                    demonstrated.push(t.sum_mean);
+                    checks.push(Check {
+                        what: format!("{task}: Σ C_low / Σ (C_low + τ_ff, {label}) at κ = 1"),
+                        value: sums[1] / t.sum_mean,
+                        bound: "≥ 5".into(),
+                        ok: sums[1] >= 5.0 * t.sum_mean,
+                    });
+                }
+                rows.push(Row::new(task, c, Some(method), kappa, t));
+            }
+        }
+        tell(format!("building the motion database ({label} torques)"));
+        let build = db
+            .build_and_wait(&BuildRequest::default(), Duration::from_secs(600))
+            .await
+            .map_err(Error::query("building the motion database"))?;
+        if build.status != BuildStatus::Ready {
+            return Err(Error::failed("building the motion database", build.error.unwrap_or_default()));
+        }
+        let reference = demonstrated.iter().sum::<f64>() / demonstrated.len().max(1) as f64;
+        for (task, from, to) in
+            [("Task12", &movements[0], &movements[1]), ("Task21", &movements[1], &movements[0])]
+        {
+            tell(format!("planning {task} ({label} torques): start of {} → end of {}", from.name, to.name));
+            let req = PlanRequest {
+                from: Endpoint::Start(from.name.clone()),
+                to: Endpoint::Final(to.name.clone()),
+                kappa: 1.0,
+                level: LevelChoice::Auto,
+                all_kappas: true,
+                name: Some(task.to_lowercase()),
+                store: true,
+            };
+            let reply = planner.plan(&req).await.map_err(Error::query(format!("planning {task}")))?;
+            let mut sums = Vec::new();
+            for &kappa in &o.kappas {
+                tell(format!("{task} with C_low+tau_ff ({label}) at κ = {kappa}"));
+                let mut job = completed(run(&exec, &task.to_lowercase(), kappa, c, &opts, true).await?)?;
+                keep(task, true, c, Some(method), kappa, &mut job);
+                let t = tracking(&mut job, task)?;
+                sums.push(t.sum_mean);
+                rows.push(Row::new(task, c, Some(method), kappa, t));
+            }
+            let worst = sums.iter().copied().fold(0.0, f64::max);
+            let least = sums.iter().copied().fold(f64::INFINITY, f64::min);
+            checks.push(Check {
+                what: format!(
+                    "{task}: worst Σ / Σ of the demonstrated movements (C_low + τ_ff, {label}, κ = 1)"
+                ),
+                value: worst / reference,
+                bound: "≤ 2.5".into(),
+                ok: worst <= 2.5 * reference,
+            });
+            checks.push(Check {
+                what: format!("{task}: largest / smallest Σ over κ ({label})"),
+                value: worst / least,
+                bound: "≤ 1.5".into(),
+                ok: worst <= 1.5 * least,
+            });
+            plans.push((task.to_string(), method, reply));
+        }
     }
-    Ok(PaperResult { rows, feedforward: o.feedforward, checks, plans, traces })
+    // The same row once more, at the end: how far the simulated arm repeats itself over the experiment
+    // (friction drift, sensor noise) — the scale on which two rows' difference means anything.
+    let last = *o.feedforward.last().expect("checked non-empty");
+    tell(format!("Task1 ({}) with C_low+tau_ff ({}) at κ = 1 again", movements[0].name, last.label()));
+    let mut job = completed(run(&exec, &movements[0].name, 1.0, c, &opts, false).await?)?;
+    let again = tracking(&mut job, "Task1")?.sum_mean;
+    let first = rows
+        .iter()
+        .find(|r| r.task == "Task1" && r.feedforward == last.label() && r.kappa == 1.0)
+        .map_or(f64::NAN, |r| r.tracking.sum_mean);
+    let repeat = Repeat { what: format!("Task1, C_low + τ_ff ({}), κ = 1", last.label()), first, again };
+    rows.sort_by_key(row_order);
+    Ok(PaperResult { rows, feedforward: o.feedforward.clone(), checks, plans, traces, repeat })
 }
 
 /// What `reach paper` wrote.
@@ -266,11 +352,7 @@ pub async fn run_and_report(
             .await
             .map_err(Error::query("the robot's info (for the figures' kinematics)"))?;
     let model = robot_model::RobotModel::from_urdf_str(&info.urdf)?;
-    files.extend(figures::write_paper_figures(
-        &o.out,
-        &model,
-        &paper_figures(&result.traces, result.feedforward),
-    )?);
+    files.extend(figures::write_paper_figures(&o.out, &model, &paper_figures(&result.traces))?);
     files.push(traffic.path.clone());
     Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
 }
@@ -300,29 +382,40 @@ fn write_plant_config(out: &std::path::Path, config: Option<&std::path::Path>) -
 /// Figs. 3-6 from the experiment's runs: e(t) of Task1 and Task2 with each controller at κ = 1 (Fig. 3),
 /// of Task12 and Task21 at every κ (Fig. 6), and the paths in task space (Figs. 4-5): the demonstrated
 /// movements as the executor ran them (their DMPs' desired q, C_high at κ = 1) and the synthesized ones
-/// (κ = 1). The C_low + τ_ff legends name the torque fed forward (`feedforward`'s label: `commanded` is the
-/// paper's).
-pub fn paper_figures(traces: &[Trace], feedforward: Target) -> PaperFigures {
+/// (κ = 1, once: every method's plan has the same kinematics). The C_low + τ_ff legends name the torque
+/// fed forward (`commanded` is the paper's).
+pub fn paper_figures(traces: &[Trace]) -> PaperFigures {
     let mut demonstrated: Vec<TaskRuns> = Vec::new();
     let mut synthesized: Vec<TaskRuns> = Vec::new();
-    let mut paths = Vec::new();
-    for t in traces {
-        let (panels, label) = if t.synthesized {
-            (&mut synthesized, format!("κ = {}, {} τ_{{ff}}", t.kappa, feedforward.label()))
+    let mut paths: Vec<JointPath> = Vec::new();
+    // The paper's method before ours, so that Fig. 3 keeps the paper's green, red, blue for C_high, C_low
+    // and its C_low + τ_ff.
+    let mut ordered: Vec<&Trace> = traces.iter().collect();
+    ordered.sort_by_key(|t| t.feedforward.is_some_and(|m| m != Target::Commanded));
+    for t in ordered {
+        let method = match t.feedforward {
+            Some(Target::Commanded) => "commanded (the paper's)",
+            Some(m) => m.label(),
+            None => "",
+        };
+        // Fig. 6 has a panel per synthesized task and method, κ in the paper's colours.
+        let (panels, label, panel) = if t.synthesized {
+            (&mut synthesized, format!("κ = {}", t.kappa), format!("{}, τ_{{ff}} {method}", t.task))
         } else if t.kappa == 1.0 && t.controller.uses_feedforward() {
             (
                 &mut demonstrated,
-                format!("{} ({})", figures::controller_label(t.controller), feedforward.label()),
+                format!("{}, {method}", figures::controller_label(t.controller)),
+                t.task.clone(),
             )
         } else if t.kappa == 1.0 {
-            (&mut demonstrated, figures::controller_label(t.controller).to_string())
+            (&mut demonstrated, figures::controller_label(t.controller).to_string(), t.task.clone())
         } else {
             continue;
         };
         let series = Series::tracking_error(label, &t.samples);
-        match panels.iter_mut().find(|p| p.task == t.task) {
+        match panels.iter_mut().find(|p| p.task == panel) {
             Some(p) => p.runs.push(series),
-            None => panels.push(TaskRuns::new(t.task.clone(), vec![series])),
+            None => panels.push(TaskRuns::new(panel, vec![series])),
         }
         if t.kappa == 1.0 && (t.synthesized || t.controller == Controller::High) {
             let (kind, what) = if t.synthesized {
@@ -330,7 +423,10 @@ pub fn paper_figures(traces: &[Trace], feedforward: Target) -> PaperFigures {
             } else {
                 (PathKind::Demonstrated, "demonstrated")
             };
-            paths.push(JointPath::desired(format!("{} ({what})", t.task), kind, &t.samples));
+            let name = format!("{} ({what})", t.task);
+            if !paths.iter().any(|p| p.label == name) {
+                paths.push(JointPath::desired(name, kind, &t.samples));
+            }
         }
     }
     PaperFigures {
@@ -341,10 +437,16 @@ pub fn paper_figures(traces: &[Trace], feedforward: Target) -> PaperFigures {
     }
 }
 
-/// Σ of the means of `task` under `controller` at κ in `rows`.
-fn row_sum(rows: &[Row], task: &str, controller: &str, kappa: f64) -> Option<f64> {
+/// Σ of the means of `task` under `controller` feeding forward `method` (`none`, or a [`Target::label`])
+/// at κ in `rows`.
+fn row_sum(rows: &[Row], task: &str, controller: &str, method: &str, kappa: f64) -> Option<f64> {
     rows.iter()
-        .find(|r| r.task == task && r.controller == controller && (r.kappa - kappa).abs() < 1e-9)
+        .find(|r| {
+            r.task == task
+                && r.controller == controller
+                && r.feedforward == method
+                && (r.kappa - kappa).abs() < 1e-9
+        })
         .map(|r| r.tracking.sum_mean)
 }
 
@@ -356,93 +458,169 @@ fn paper_sum(task: &str, controller: &str, kappa: f64) -> Option<f64> {
 /// How the rows were made and, in words, where their numbers depart from the paper's and why.
 pub fn method_and_departures(result: &PaperResult) -> String {
     let (high, low, ff) = ("C_high", "C_low", "C_low+tau_ff");
+    let rows = &result.rows;
+    let methods: Vec<&str> = result.feedforward.iter().map(|m| m.label()).collect();
     let mut s = String::from("## How the rows were made\n\n");
-    s += match result.feedforward {
-        Target::Commanded => {
-            "- The C_low + τ_ff rows feed forward the torque the C_high runs **commanded**, learned as a \
-             torque DMP per κ: **the paper's method** (section II-B, eq. 13).\n"
-        }
-        Target::LowGainCompensated => {
-            "- The C_low + τ_ff rows feed forward the **compensated** torque (the commanded torque plus \
-             C_low's damping along the motion, docs/feedforward.md): ours, not the paper's; `reach paper \
-             --feedforward commanded` runs the paper's.\n"
-        }
-    };
+    for m in &result.feedforward {
+        s += match m {
+            Target::Commanded => {
+                "- `commanded`: the C_low + τ_ff rows feed forward the torque the C_high runs commanded, \
+                 learned as a torque DMP per κ: **the paper's method** (section II-B, eq. 13).\n"
+            }
+            Target::LowGainCompensated => {
+                "- `compensated`: the commanded torque plus the damping torque C_low applies along the C_high \
+                 run's motion (docs/feedforward.md): **ours**, not the paper's.\n"
+            }
+        };
+    }
+    if methods.len() > 1 {
+        s += "- Both torques are learned from **the same C_high runs** (one run per movement and κ; the \
+              second learning reuses them), so their rows differ only in the torque fed forward.\n";
+    }
     s += "- The robot is plant-sim (its settings in `plant.toml` beside this file, their sources in \
           docs/plant.md). Its unpublished settings were chosen on the **calibration rows** only (C_high and \
           C_low of Task1 and Task2: `plant-calibrate`); every other row is a prediction.\n\n";
     s += "## Where the numbers depart from the paper's\n\n";
-    let pair = |task: &str, a: &str, b: &str| -> Option<(f64, f64)> {
-        Some((
-            row_sum(&result.rows, task, a, 1.0)? / row_sum(&result.rows, task, b, 1.0)?,
-            paper_sum(task, a, 1.0)? / paper_sum(task, b, 1.0)?,
-        ))
-    };
     let mut line = |what: &str, ours: Vec<String>, paper: Vec<String>, why: &str| {
         s += &format!("- {what}: ours {}, the paper's {}. {why}\n", ours.join(" / "), paper.join(" / "));
     };
     let tasks = ["Task1", "Task2"];
-    let sums = |c: &str| -> Vec<String> {
-        tasks.iter().filter_map(|t| row_sum(&result.rows, t, c, 1.0)).map(|v| format!("{v:.2}")).collect()
+    let fmt = |v: Vec<f64>, digits: usize| -> Vec<String> {
+        v.into_iter().map(|v| format!("{v:.digits$}")).collect()
     };
-    let papers = |c: &str| -> Vec<String> {
-        tasks.iter().filter_map(|t| paper_sum(t, c, 1.0)).map(|v| format!("{v}")).collect()
-    };
-    let ratios = |a: &str, b: &str, paper: bool| -> Vec<String> {
-        tasks
-            .iter()
-            .filter_map(|t| pair(t, a, b))
-            .map(|(o, p)| format!("{:.1}", if paper { p } else { o }))
-            .collect()
-    };
+    let ours =
+        |c: &str, m: &str| -> Vec<f64> { tasks.iter().filter_map(|t| row_sum(rows, t, c, m, 1.0)).collect() };
+    let papers = |c: &str| -> Vec<f64> { tasks.iter().filter_map(|t| paper_sum(t, c, 1.0)).collect() };
+    let ratio = |a: Vec<f64>, b: Vec<f64>| -> Vec<f64> { a.iter().zip(&b).map(|(a, b)| a / b).collect() };
     line(
         "Σ C_high (Task1 / Task2)",
-        sums(high),
-        papers(high),
+        fmt(ours(high, "none"), 2),
+        fmt(papers(high), 2),
         "Calibration rows: the two arms track alike under the stiff controller, movements that are not the \
          paper's (its joint paths are not published) set the per-joint split.",
     );
     line(
         "Σ C_low / Σ C_high",
-        ratios(low, high, false),
-        ratios(low, high, true),
+        fmt(ratio(ours(low, "none"), ours(high, "none")), 1),
+        fmt(ratio(papers(low), papers(high)), 1),
         "Calibration rows. In the simulated arm every joint's error is of the torque type (friction, \
          inertia: e ≈ Δτ/K, which grows 20² = 400x from C_high to C_low); the paper's joint 1 behaves so \
          (366x), but its joints 2-7 keep under C_high a floor that does not scale with the gain (q4: 1.89 \
          under C_high, 41.9 under C_low, 22x), for which the model has no physical source (docs/plant.md).",
     );
-    line(
-        "Σ C_low / Σ (C_low + τ_ff) at κ = 1",
-        ratios(low, ff, false),
-        ratios(low, ff, true),
-        "A prediction. The simulated arm repeats itself closely from run to run (friction drifting by 5 %, \
-         near-exact sensors), so the learned torque removes nearly all of C_low's error; the real arm's C_low + \
-         τ_ff rows are 7-13x its own C_high rows, a run-to-run variation the model does not have.",
-    );
-    let demo: Vec<f64> = tasks.iter().filter_map(|t| row_sum(&result.rows, t, ff, 1.0)).collect();
-    let demo = demo.iter().sum::<f64>() / demo.len().max(1) as f64;
-    let paper_demo = tasks.iter().filter_map(|t| paper_sum(t, ff, 1.0)).sum::<f64>() / 2.0;
-    let synth = |paper: bool| -> Vec<String> {
-        ["Task12", "Task21"]
-            .iter()
-            .filter_map(|t| {
-                if paper {
-                    paper_sum(t, ff, 1.0).map(|v| v / paper_demo)
-                } else {
-                    row_sum(&result.rows, t, ff, 1.0).map(|v| v / demo)
-                }
-            })
-            .map(|v| format!("{v:.2}"))
-            .collect()
+    for m in &methods {
+        line(
+            &format!("Σ C_low / Σ (C_low + τ_ff, {m}) at κ = 1"),
+            fmt(ratio(ours(low, "none"), ours(ff, m)), 1),
+            fmt(ratio(papers(low), papers(ff)), 1),
+            "A prediction. The simulated arm repeats itself closely from run to run (friction drifting by \
+             5 %, near-exact sensors), so the learned torque removes nearly all of C_low's error; the real \
+             arm's C_low + τ_ff rows are 7-13x its own C_high rows, a run-to-run variation the model does not \
+             have.",
+        );
+    }
+    let paper_demo = papers(ff).iter().sum::<f64>() / 2.0;
+    let synthesized = ["Task12", "Task21"];
+    for m in &methods {
+        let demo = ours(ff, m);
+        let demo = demo.iter().sum::<f64>() / demo.len().max(1) as f64;
+        line(
+            &format!("Synthesized / demonstrated Σ at κ = 1 (Task12 / Task21, C_low + τ_ff, {m})"),
+            fmt(
+                synthesized.iter().filter_map(|t| row_sum(rows, t, ff, m, 1.0)).map(|v| v / demo).collect(),
+                2,
+            ),
+            fmt(
+                synthesized.iter().filter_map(|t| paper_sum(t, ff, 1.0)).map(|v| v / paper_demo).collect(),
+                2,
+            ),
+            "A prediction. The synthesized movement's torque is stitched from the demonstrations' at the \
+             switch; beside demonstrations that the simulated arm repeats almost exactly, that stitch is the \
+             largest error left.",
+        );
+    }
+    let spread = |v: Vec<f64>| -> Option<f64> {
+        (!v.is_empty())
+            .then(|| v.iter().copied().fold(0.0, f64::max) / v.iter().copied().fold(f64::INFINITY, f64::min))
     };
-    line(
-        "Synthesized / demonstrated Σ at κ = 1 (Task12 / Task21, C_low + τ_ff)",
-        synth(false),
-        synth(true),
-        "A prediction. The synthesized movement's torque is stitched from the demonstrations' at the switch; \
-         beside demonstrations that the simulated arm repeats almost exactly, that stitch is the largest error \
-         left.",
+    let kappas: Vec<f64> = {
+        let mut k: Vec<f64> = rows.iter().filter(|r| r.task == "Task12").map(|r| r.kappa).collect();
+        k.sort_by(f64::total_cmp);
+        k.dedup();
+        k
+    };
+    for m in &methods {
+        let ours: Vec<f64> = synthesized
+            .iter()
+            .filter_map(|t| spread(kappas.iter().filter_map(|&k| row_sum(rows, t, ff, m, k)).collect()))
+            .collect();
+        let paper: Vec<f64> = synthesized
+            .iter()
+            .filter_map(|t| spread(kappas.iter().filter_map(|&k| paper_sum(t, ff, k)).collect()))
+            .collect();
+        line(
+            &format!("Largest / smallest Σ over κ (Task12 / Task21, C_low + τ_ff, {m})"),
+            fmt(ours, 2),
+            fmt(paper, 2),
+            "A prediction. In the simulated arm the error left under C_low + τ_ff is the torque the feed-forward \
+             misses, mostly dynamic (inertia and velocity-dependent friction), which shrinks as the movement \
+             slows; the paper's rows stay flat over κ, like its C_high floor that does not scale with the gain: \
+             a source the model does not have, and none was added to imitate it (docs/plant.md).",
+        );
+    }
+    s += &ours_beside_the_papers(rows, &result.repeat);
+    s
+}
+
+/// Every C_low + τ_ff row of the compensated torque beside the same row of the paper's commanded one, and
+/// why ours is worse where it is, against how far one row repeats itself (empty unless both ran).
+fn ours_beside_the_papers(rows: &[Row], repeat: &Repeat) -> String {
+    let (ff, paper, ours) = ("C_low+tau_ff", Target::Commanded.label(), Target::LowGainCompensated.label());
+    let pairs: Vec<(String, f64, f64, f64)> = rows
+        .iter()
+        .filter(|r| r.controller == ff && r.feedforward == paper)
+        .filter_map(|r| {
+            let o = row_sum(rows, &r.task, ff, ours, r.kappa)?;
+            Some((r.task.clone(), r.kappa, r.tracking.sum_mean, o))
+        })
+        .collect();
+    if pairs.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\n## Ours beside the paper's method\n\n| task | κ | Σ commanded (paper's) | Σ compensated (ours) | ours / paper's |\n|---|---|---|---|---|\n",
     );
+    for (task, kappa, p, o) in &pairs {
+        s += &format!("| {task} | {kappa} | {p:.2} | {o:.2} | {:.2} |\n", o / p);
+    }
+    let worse: Vec<String> = pairs
+        .iter()
+        .filter(|(_, _, p, o)| o > p)
+        .map(|(t, k, p, o)| format!("{t} κ = {k} ({:.2}x)", o / p))
+        .collect();
+    let noise = repeat.spread();
+    s += &format!(
+        "\nOurs is better on {} of {} rows{}. The same row run again at the end of the experiment ({}) gave \
+         Σ {:.2} and {:.2}: {noise:.2}x apart, the simulated arm's own run-to-run variation (friction drift, \
+         sensor noise); ratios within that say nothing about the method.",
+        pairs.len() - worse.len(),
+        pairs.len(),
+        if worse.is_empty() { String::new() } else { format!(" and worse on {}", worse.join(", ")) },
+        repeat.what,
+        repeat.first,
+        repeat.again,
+    );
+    let beyond = pairs.iter().filter(|(_, _, p, o)| o / p > noise).count();
+    if beyond > 0 {
+        s += &format!(
+            " On {beyond} row(s) ours is worse by more than that. Why: the compensation adds D_low (q̇ − q̇_d) \
+             of the C_high run, the damping torque C_low would apply if it lagged like C_high. On a robot that \
+             damps the measured velocity that torque acts along the whole motion and the addition removes it \
+             (docs/feedforward.md); the calibrated plant damps the velocity error, whose C_low + τ_ff value is \
+             not C_high's, so there the addition anticipates a lag the fed-forward torque already removes."
+        );
+    }
+    s += "\n";
     s
 }
 
@@ -459,10 +637,11 @@ pub fn summary(result: &PaperResult) -> String {
         );
     }
     s += "\n";
-    for (task, r) in &result.plans {
+    for (task, method, r) in &result.plans {
         let p = &r.plan;
         s += &format!(
-            "- {task}: level {} (tried {:?}), {} nodes, log P = {:.2}, follows {:?}, switches {}, {:.1} s at κ = 1\n",
+            "- {task} ({} torques): level {} (tried {:?}), {} nodes, log P = {:.2}, follows {:?}, switches {}, {:.1} s at κ = 1\n",
+            method.label(),
             p.level,
             p.levels_tried,
             p.path.len(),

@@ -50,10 +50,12 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
     let db = DbClient::new(&world.session, &world.keys);
     let opts = RunOptions::default();
 
+    let mut learned = Vec::new();
     for m in &movements {
         let name = &m.name;
         teach(&world.session, &world.keys, scenario.to_str().unwrap(), name, &m.start).await.unwrap();
         let report = learn(&learner, &learn_request(name)).await.unwrap();
+        learned.push(report.clone());
         assert_eq!(report.learned_kappas, KAPPAS);
         for k in &report.kappas {
             // Torque DMP reproduction of the learned signal [N·m]: small against the 1-40 N·m it carries.
@@ -73,6 +75,33 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
         }
         eprintln!("{line}");
     }
+
+    // The other torque from the same C_high runs: no new run, the same run ids, another torque stored; a κ
+    // never run cannot be learned again and the job says which.
+    let name = &movements[0].name;
+    let runs_before = db.runs(Some(name)).await.unwrap().len();
+    let body_before = db.cmp(name).await.unwrap().body;
+    let mut again = learn_request(name);
+    again.target = protocol::msg::learner::Target::LowGainCompensated;
+    again.reuse_runs = true;
+    let report = learn(&learner, &again).await.unwrap();
+    for (a, b) in report.kappas.iter().zip(&learned[0].kappas) {
+        assert!(a.reused && !b.reused, "{a:?}");
+        assert_eq!((a.kappa, a.job, a.run_id), (b.kappa, b.job, b.run_id));
+    }
+    assert_eq!(db.runs(Some(name)).await.unwrap().len(), runs_before, "a reused run was run again");
+    let stored = db.cmp(name).await.unwrap();
+    assert_ne!(stored.body, body_before, "the compensated torque is the commanded one");
+    assert_eq!(stored.fit_report["torque"]["2"]["target"], "low_gain_compensated");
+    again.kappas = vec![4.0];
+    let job = learner.learn(&again, Duration::from_secs(30), |_| {}).await.unwrap();
+    assert_eq!(job.status, JobStatus::Failed, "{job:?}");
+    assert!(job.error.as_deref().unwrap_or("").contains("kappa = 4"), "{job:?}");
+    // Back to the paper's torque, again from the same runs.
+    let mut back = learn_request(name);
+    back.reuse_runs = true;
+    learn(&learner, &back).await.unwrap();
+    assert_eq!(db.cmp(name).await.unwrap().body, body_before, "the same runs give the same torque");
 
     // Compliance: the same push deflects the arm ≥ 10x more under C_low + τ_ff than under C_high, and the
     // arm returns to its path. 5 N·m on A4 for 0.2 s, 1 s into the 2.4 s movement.

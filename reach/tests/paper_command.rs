@@ -35,14 +35,19 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     // The paper's columns, then which torque each row fed forward.
     assert_eq!(header(&csv), format!("{},feedforward", header(paper)));
     for l in csv.lines().skip(1) {
-        let ff = if l.contains(",C_low+tau_ff,") { ",commanded" } else { ",none" };
-        assert!(l.ends_with(ff), "{l}");
+        let ok = if l.contains(",C_low+tau_ff,") {
+            l.ends_with(",commanded") || l.ends_with(",compensated")
+        } else {
+            l.ends_with(",none")
+        };
+        assert!(ok, "{l}");
     }
     // The plant it ran on, in full: the given setting and every default.
     let used = std::fs::read_to_string(out.join("plant.toml")).unwrap();
     assert!(used.contains("seed = 3") && used.contains("torque_loop_gain"), "{used}");
-    // Task1/Task2: C_high, C_low at κ 1 and C_low + τ_ff at κ 1-3; Task12/Task21 at κ 1-3; mean and std each.
-    assert_eq!(csv.lines().count(), 1 + 2 * (2 * 5 + 2 * 3));
+    // Task1/Task2: C_high, C_low at κ 1; for each of the two torques, C_low + τ_ff at κ 1-3 of Task1,
+    // Task2, Task12 and Task21; mean and std each.
+    assert_eq!(csv.lines().count(), 1 + 2 * (2 * 2 + 2 * 4 * 3));
     for label in [
         "Task1,C_high,1,mean",
         "Task2,C_low,1,std",
@@ -53,33 +58,47 @@ fn reach_paper_writes_table_one_beside_the_papers() {
     }
     // The calibration targets (the plant's settings were chosen on these rows, docs/plant.md): Σ C_high
     // ≤ 20 and Σ C_low / Σ C_high ≥ 40 for both demonstrations. The predictions are printed.
-    let sum = |label: &str| -> f64 {
-        let line = csv.lines().find(|l| l.starts_with(label)).unwrap_or_else(|| panic!("{label} missing"));
+    let sum = |label: &str, method: &str| -> f64 {
+        let line = csv
+            .lines()
+            .find(|l| l.starts_with(label) && l.ends_with(&format!(",{method}")))
+            .unwrap_or_else(|| panic!("{label} ({method}) missing"));
         line.split(',').nth(11).unwrap().parse().unwrap()
     };
     for task in ["Task1", "Task2"] {
-        let (high, low) = (sum(&format!("{task},C_high,1,mean")), sum(&format!("{task},C_low,1,mean")));
-        let ff = sum(&format!("{task},C_low+tau_ff,1,mean"));
-        eprintln!(
-            "{task}: Σ C_high {high:.2}, C_low / C_high {:.0}, C_low / (C_low + τ_ff) {:.0}",
-            low / high,
-            low / ff
-        );
+        let high = sum(&format!("{task},C_high,1,mean"), "none");
+        let low = sum(&format!("{task},C_low,1,mean"), "none");
+        let mut line = format!("{task}: Σ C_high {high:.2}, C_low / C_high {:.0}", low / high);
+        for method in ["commanded", "compensated"] {
+            let ff = sum(&format!("{task},C_low+tau_ff,1,mean"), method);
+            line += &format!(", C_low / (C_low + τ_ff, {method}) {:.0}", low / ff);
+        }
+        eprintln!("{line}");
         assert!(high <= 20.0, "{task}: Σ C_high {high}");
         assert!(low >= 40.0 * high, "{task}: Σ C_low {low} vs Σ C_high {high}");
     }
     for task in ["Task12", "Task21"] {
-        let per_kappa: Vec<f64> = (1..=3).map(|k| sum(&format!("{task},C_low+tau_ff,{k},mean"))).collect();
-        eprintln!("{task}: Σ C_low + τ_ff at κ 1, 2, 3: {per_kappa:.2?}");
+        for method in ["commanded", "compensated"] {
+            let per_kappa: Vec<f64> =
+                (1..=3).map(|k| sum(&format!("{task},C_low+tau_ff,{k},mean"), method)).collect();
+            eprintln!("{task}: Σ C_low + τ_ff ({method}) at κ 1, 2, 3: {per_kappa:.2?}");
+        }
     }
-    for check in ["Task1: Σ C_low / Σ C_high", "Task2: Σ C_low / Σ (C_low + τ_ff) at κ = 1"] {
+    for check in [
+        "Task1: Σ C_low / Σ C_high (calibration)",
+        "Task2: Σ C_high (calibration)",
+        "Task2: Σ C_low / Σ (C_low + τ_ff, commanded) at κ = 1",
+    ] {
         let line = stdout.lines().find(|l| l.contains(check)).unwrap();
         assert!(line.ends_with("| ok |"), "{line}");
     }
     let md = std::fs::read_to_string(out.join("table1.md")).unwrap();
     assert!(md.contains("(0.306)"));
     assert!(
-        md.contains("the paper's method") && md.contains("Where the numbers depart from the paper's"),
+        md.contains("the paper's method")
+            && md.contains("Where the numbers depart from the paper's")
+            && md.contains("the same C_high runs")
+            && md.contains("## Ours beside the paper's method"),
         "{md}"
     );
 

@@ -62,7 +62,7 @@ async fn the_stages_reach_each_other_only_through_the_router() {
         scenario: workspace_root().join("scenarios/default.toml"),
         kappas: vec![1.0],
         out: out.clone(),
-        feedforward: Default::default(),
+        feedforward: vec![protocol::msg::learner::Target::Commanded],
         plant_config: None,
     };
     let result = run_paper(&world, &o, |p| eprintln!("[{}/{}] {}", p.step, p.steps, p.what)).await.unwrap();

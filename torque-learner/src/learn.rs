@@ -6,15 +6,16 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use primitives::{Cmp, DmpConfig, InitialVelocity, Regression};
+use primitives::{Cmp, Dmp, DmpConfig, InitialVelocity, Regression};
 use protocol::client::{DbClient, ExecutorClient};
 use protocol::msg::db::NewCmp;
 use protocol::msg::executor::{Controller, GainsError, RunRequest};
-use protocol::msg::learner::{KappaReport, LearnReport, LearnRequest};
+use protocol::msg::learner::{KappaReport, LearnReport, LearnRequest, KEPT_RUNS};
 use protocol::msg::{kind, JobStatus};
 use protocol::query::QueryError;
 
 use crate::feedforward_target::feedforward_target;
+use crate::kept_runs::{KeptRun, KeptRuns};
 
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
@@ -72,11 +73,13 @@ pub fn check_request(req: &LearnRequest) -> Result<(), LearnError> {
     Ok(())
 }
 
-/// Learn the torques of `req.cmp` at every κ of the request. `progress` is told each κ as it starts
-/// (`None`) and as it finishes (`Some`); `cancelled` is polled while the C_high runs go on.
+/// Learn the torques of `req.cmp` at every κ of the request, from C_high runs made now (kept in `kept`)
+/// or, with `req.reuse_runs`, from those `kept` holds. `progress` is told each κ as it starts (`None`) and
+/// as it finishes (`Some`); `cancelled` is polled while the C_high runs go on.
 pub async fn learn(
     executor: &ExecutorClient,
     db: &DbClient,
+    kept: &KeptRuns,
     req: &LearnRequest,
     cancelled: &AtomicBool,
     mut progress: impl FnMut(f64, Option<&KappaReport>),
@@ -104,52 +107,35 @@ pub async fn learn(
         ..DmpConfig::default()
     };
     let mut reports = Vec::with_capacity(req.kappas.len());
+    let kinematic = cmp.kinematic().clone();
     for &kappa in &req.kappas {
-        let run = RunRequest {
-            cmp: req.cmp.clone(),
-            kappa,
-            controller: Controller::High,
-            options: req.options.clone(),
-            record: true,
-        };
         progress(kappa, None);
-        let limit = Duration::from_secs_f64(req.run_limit_s);
-        let job =
-            executor.run_cancellable(&run, true, limit, cancelled).await.map_err(|source| {
-                match source.remote() {
-                    Some(r) if r.kind == kind::UNAVAILABLE => {
-                        LearnError::Unavailable { what: "the robot", source }
-                    }
-                    Some(r) => LearnError::RunFailed { cmp: req.cmp.clone(), kappa, reason: r.to_string() },
-                    None => LearnError::Unavailable { what: "the executor", source },
-                }
-            })?;
-        if cancelled.load(Ordering::Relaxed) {
-            return Err(LearnError::Cancelled { kappa });
-        }
-        if job.status != JobStatus::Completed {
-            let reason = match (&job.outcome, &job.error) {
-                (_, Some(e)) => e.clone(),
-                (Some(o), None) => format!("{o:?}"),
-                (None, None) => format!("{:?}", job.status),
-            };
-            return Err(LearnError::RunFailed { cmp: req.cmp.clone(), kappa, reason });
-        }
-        let samples = job.samples.as_ref().ok_or_else(|| LearnError::RunFailed {
-            cmp: req.cmp.clone(),
-            kappa,
-            reason: "the executor returned no samples".into(),
-        })?;
-        let signal = feedforward_target(samples, &req.options.gains, req.target)
+        let run = if req.reuse_runs {
+            kept.find(&req.cmp, &kinematic, kappa, &req.options).ok_or_else(|| {
+                LearnError::BadRequest(format!(
+                    "no C_high run of {:?} at kappa = {kappa} with these options is kept to learn from again \
+                     (kept kappas of it: {:?}; the learner keeps the newest {KEPT_RUNS} runs while it runs); \
+                     learn without reuse_runs to run it",
+                    req.cmp,
+                    kept.kappas_of(&req.cmp)
+                ))
+            })?
+        } else {
+            let run = high_gain_run(executor, req, &kinematic, kappa, cancelled).await?;
+            kept.keep(run.clone());
+            run
+        };
+        let signal = feedforward_target(&run.samples, &req.options.gains, req.target)
             .map_err(|e| LearnError::Fit { kappa, reason: e.to_string() })?;
         let fit = cmp
             .fit_torque(kappa, &signal.times, &signal.torques, &config, Regression::default())
             .map_err(|e| LearnError::Fit { kappa, reason: e.to_string() })?;
         let report = KappaReport {
             kappa,
-            job: job.job,
-            run_id: job.run_id,
-            high_sum_mean: job.tracking.as_ref().map_or(f64::NAN, |t| t.sum_mean),
+            job: run.job,
+            run_id: run.run_id,
+            reused: req.reuse_runs,
+            high_sum_mean: run.high_sum_mean,
             samples: signal.times.len(),
             fit,
         };
@@ -161,7 +147,10 @@ pub async fn learn(
     let mut torque_reports =
         record.fit_report.get("torque").and_then(|t| t.as_object().cloned()).unwrap_or_default();
     for r in &reports {
-        torque_reports.insert(format!("{}", r.kappa), serde_json::to_value(r).expect("reports serialise"));
+        // Each κ names its own target: a later job may relearn some κ with another.
+        let mut entry = serde_json::to_value(r).expect("reports serialise");
+        entry["target"] = serde_json::to_value(req.target).expect("targets serialise");
+        torque_reports.insert(format!("{}", r.kappa), entry);
     }
     let fit_report = serde_json::json!({
         "kinematic": kinematic_report,
@@ -189,5 +178,57 @@ pub async fn learn(
         target: req.target,
         gains: req.options.gains.clone(),
         kappas: reports,
+    })
+}
+
+/// Runs `req.cmp` (whose kinematic DMP is `kinematic`) with C_high at κ through the executor and returns
+/// the completed run with its samples.
+async fn high_gain_run(
+    executor: &ExecutorClient,
+    req: &LearnRequest,
+    kinematic: &Dmp,
+    kappa: f64,
+    cancelled: &AtomicBool,
+) -> Result<KeptRun, LearnError> {
+    let run = RunRequest {
+        cmp: req.cmp.clone(),
+        kappa,
+        controller: Controller::High,
+        options: req.options.clone(),
+        record: true,
+    };
+    let limit = Duration::from_secs_f64(req.run_limit_s);
+    let job = executor.run_cancellable(&run, true, limit, cancelled).await.map_err(|source| match source
+        .remote()
+    {
+        Some(r) if r.kind == kind::UNAVAILABLE => LearnError::Unavailable { what: "the robot", source },
+        Some(r) => LearnError::RunFailed { cmp: req.cmp.clone(), kappa, reason: r.to_string() },
+        None => LearnError::Unavailable { what: "the executor", source },
+    })?;
+    if cancelled.load(Ordering::Relaxed) {
+        return Err(LearnError::Cancelled { kappa });
+    }
+    if job.status != JobStatus::Completed {
+        let reason = match (&job.outcome, &job.error) {
+            (_, Some(e)) => e.clone(),
+            (Some(o), None) => format!("{o:?}"),
+            (None, None) => format!("{:?}", job.status),
+        };
+        return Err(LearnError::RunFailed { cmp: req.cmp.clone(), kappa, reason });
+    }
+    let samples = job.samples.ok_or_else(|| LearnError::RunFailed {
+        cmp: req.cmp.clone(),
+        kappa,
+        reason: "the executor returned no samples".into(),
+    })?;
+    Ok(KeptRun {
+        cmp: req.cmp.clone(),
+        kinematic: kinematic.clone(),
+        kappa,
+        options: req.options.clone(),
+        job: job.job,
+        run_id: job.run_id,
+        high_sum_mean: job.tracking.as_ref().map_or(f64::NAN, |t| t.sum_mean),
+        samples,
     })
 }

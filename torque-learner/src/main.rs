@@ -65,6 +65,11 @@ struct LearnArgs {
     /// Wall-time limit of each C_high run [s].
     #[arg(long, default_value_t = 300.0, value_name = "S")]
     run_limit: f64,
+    /// Learn from the C_high runs the learner already made of this CMP at these κ with the same options
+    /// (it keeps the newest 16 while it runs) instead of running the robot again: e.g. `--target
+    /// low-gain-compensated --reuse-runs` after a default learn gives both torques from one set of runs.
+    #[arg(long)]
+    reuse_runs: bool,
 }
 
 #[tokio::main]
@@ -90,6 +95,7 @@ async fn learn(args: LearnArgs) -> anyhow::Result<()> {
     req.options.gains.low_ratio = args.low_ratio;
     req.n_basis = args.n_basis;
     req.run_limit_s = args.run_limit;
+    req.reuse_runs = args.reuse_runs;
     // Every κ is a C_high run of at most `run_limit` plus its approach and the fit.
     let limit = Duration::from_secs_f64(args.run_limit * (req.kappas.len() as f64 + 1.0));
     let job = LearnerClient::new(&session, &keys)

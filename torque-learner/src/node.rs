@@ -16,6 +16,7 @@ use protocol::zenoh::query::Query;
 use protocol::zenoh::Session;
 use protocol::Keys;
 
+use crate::kept_runs::KeptRuns;
 use crate::learn::{check_request, learn, LearnError};
 
 /// Finished jobs kept for `status` (oldest dropped first).
@@ -29,6 +30,8 @@ struct Entry {
 struct Learner {
     executor: ExecutorClient,
     db: DbClient,
+    /// C_high runs for `reuse_runs`.
+    kept: KeptRuns,
     jobs: Mutex<BTreeMap<u64, Entry>>,
     /// The job learning now.
     current: Mutex<Option<u64>>,
@@ -79,7 +82,7 @@ impl Learner {
     }
 
     async fn run(self: Arc<Self>, id: u64, req: LearnRequest, cancelled: Arc<AtomicBool>) {
-        let result = learn(&self.executor, &self.db, &req, &cancelled, |kappa, done| {
+        let result = learn(&self.executor, &self.db, &self.kept, &req, &cancelled, |kappa, done| {
             self.update(id, |j| match done {
                 None => j.current_kappa = Some(kappa),
                 Some(report) => {
@@ -154,6 +157,7 @@ pub async fn serve(
     let learner = Arc::new(Learner {
         executor: ExecutorClient::new(&session, &keys),
         db: DbClient::new(&session, &keys),
+        kept: KeptRuns::default(),
         jobs: Mutex::new(BTreeMap::new()),
         current: Mutex::new(None),
     });

@@ -70,7 +70,17 @@ pub struct LearnRequest {
     /// Wall-time limit of each C_high run [s] (default 300).
     #[serde(default = "default_run_limit")]
     pub run_limit_s: f64,
+    /// Learn from the C_high runs this learner already made of the CMP at these κ with the same options
+    /// and the same kinematic DMP (it keeps the newest [`KEPT_RUNS`] in memory), instead of running the
+    /// robot again: how one set of runs yields the torque of each [`Target`]. A κ without such a run fails
+    /// the job with `bad_request`, naming it (default false).
+    #[serde(default)]
+    pub reuse_runs: bool,
 }
+
+/// C_high runs a learner keeps for [`LearnRequest::reuse_runs`] (the oldest dropped first). A run holds
+/// seven 7-joint signals at 1 kHz: 2.7 MB for a 7 s run (κ = 3 of a 2.3 s reach), ≤ 45 MB for all.
+pub const KEPT_RUNS: usize = 16;
 
 /// The paper's κ = 1, 2, 3.
 pub fn default_kappas() -> Vec<f64> {
@@ -91,6 +101,7 @@ impl LearnRequest {
             options: RunOptions::default(),
             n_basis: None,
             run_limit_s: default_run_limit(),
+            reuse_runs: false,
         }
     }
 }
@@ -109,6 +120,9 @@ pub struct KappaReport {
     /// The executor job and database run of the C_high execution.
     pub job: u64,
     pub run_id: Option<i64>,
+    /// The run was one an earlier job made ([`LearnRequest::reuse_runs`]), not run again for this one.
+    #[serde(default)]
+    pub reused: bool,
     /// Σ of Table I's means of that C_high run [1e-5 rad²].
     pub high_sum_mean: f64,
     /// Samples the torque DMP was fitted on.
