@@ -1,7 +1,8 @@
 //! `reach paper`: the paper's experiment end to end over the running stages — teach the scenario's first
-//! two movements (Task1, Task2), learn their torques at every κ, evaluate them with C_high, C_low and
-//! C_low + τ_ff (Table I's upper half), build the motion database, plan Task12 and Task21, execute them
-//! with C_low + τ_ff at every κ (the lower half), and check the ratios the issues ask for.
+//! two movements (Task1, Task2), run them with C_high and C_low, then for each feed-forward torque (the
+//! paper's commanded one and our compensated one, learned from the same C_high runs) learn their torques
+//! at every κ, run them with C_low + τ_ff (Table I's upper half), build the motion database, plan Task12
+//! and Task21 and execute them with C_low + τ_ff at every κ (the lower half), and check the targets.
 
 use std::path::PathBuf;
 use std::time::Duration;
