@@ -535,9 +535,15 @@ pub fn method_and_departures(result: &PaperResult) -> String {
                 synthesized.iter().filter_map(|t| paper_sum(t, ff, 1.0)).map(|v| v / paper_demo).collect(),
                 2,
             ),
-            "A prediction. The synthesized movement's torque is stitched from the demonstrations' at the \
-             switch; beside demonstrations that the simulated arm repeats almost exactly, that stitch is the \
-             largest error left.",
+            &format!(
+                "A prediction. The synthesized movement's torque is stitched from the demonstrations' at the \
+                 switch (the peak of Fig. 6); beside demonstrations that the simulated arm repeats almost \
+                 exactly, that stitch is the largest error left. In absolute terms the synthesized Σ are ours \
+                 {}, the paper's {}: the ratio is large because the denominator, the demonstrations' Σ (ours \
+                 {demo:.2}, the paper's {paper_demo:.2}), has no run-to-run floor in the model.",
+                fmt(synthesized.iter().filter_map(|t| row_sum(rows, t, ff, m, 1.0)).collect(), 2).join(" / "),
+                fmt(synthesized.iter().filter_map(|t| paper_sum(t, ff, 1.0)).collect(), 2).join(" / "),
+            ),
         );
     }
     let spread = |v: Vec<f64>| -> Option<f64> {
@@ -563,10 +569,29 @@ pub fn method_and_departures(result: &PaperResult) -> String {
             &format!("Largest / smallest Σ over κ (Task12 / Task21, C_low + τ_ff, {m})"),
             fmt(ours, 2),
             fmt(paper, 2),
-            "A prediction. In the simulated arm the error left under C_low + τ_ff is the torque the feed-forward \
-             misses, mostly dynamic (inertia and velocity-dependent friction), which shrinks as the movement \
-             slows; the paper's rows stay flat over κ, like its C_high floor that does not scale with the gain: \
-             a source the model does not have, and none was added to imitate it (docs/plant.md).",
+            &format!(
+                "A prediction. Σ over κ = {kappas:?}: ours {}, the paper's {}. In the simulated arm the error \
+                 left under C_low + τ_ff is the torque the feed-forward misses, mostly dynamic (inertia and \
+                 velocity-dependent friction), which shrinks as the movement slows; the paper's rows stay flat \
+                 over κ at a higher level, like its C_high floor that does not scale with the gain: a source the \
+                 model does not have, and none was added to imitate it (docs/plant.md).",
+                synthesized
+                    .iter()
+                    .map(|t| format!(
+                        "{t} {}",
+                        fmt(kappas.iter().filter_map(|&k| row_sum(rows, t, ff, m, k)).collect(), 1).join(" / ")
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                synthesized
+                    .iter()
+                    .map(|t| format!(
+                        "{t} {}",
+                        fmt(kappas.iter().filter_map(|&k| paper_sum(t, ff, k)).collect(), 1).join(" / ")
+                    ))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            ),
         );
     }
     s += &ours_beside_the_papers(rows, &result.repeat);
