@@ -145,30 +145,39 @@ impl Planner {
                 return Err(PlanError::NoSuchLevel { level: n, levels: self.db.level_count() })
             }
         };
+        let threshold = self.db.parameters().split_threshold;
         let mut tried = Vec::new();
         let mut found = None;
+        // Why the deepest level tried gave no plan: the reason a refusal names.
+        let mut refused: Option<String> = None;
         for &l in &levels {
             tried.push(l);
             let level = self.db.level(l).expect("level in range");
             let start = Self::node_on(&level, &req.from, &from_state, from_demo)?;
             let goal = Self::node_on(&level, &req.to, &to_state, to_demo)?;
-            if let Some(path) = self.search.shortest_path(&level, start, goal) {
-                found = Some((l, path));
-                break;
-            }
+            let why = match self.search.shortest_path(&level, start, goal) {
+                Some(path) => match unsupported(&level, &path.nodes, threshold) {
+                    None => {
+                        found = Some((l, path));
+                        break;
+                    }
+                    Some(why) => why,
+                },
+                None => format!("level {l} has no path between their nodes"),
+            };
+            refused.get_or_insert(why);
         }
         let Some((level_number, path)) = found else {
             let (from, to) = (req.from.describe(), req.to.describe());
+            let mut reason = refused.unwrap_or_default();
             return Err(match req.level {
-                LevelChoice::Auto => PlanError::NoPath {
-                    from,
-                    to,
-                    deepest: self.db.level_count(),
-                    reason: "no level connects them".into(),
-                },
-                LevelChoice::Number(level) => {
-                    PlanError::NoPathOnLevel { from, to, level, reason: "they are not connected".into() }
+                LevelChoice::Auto => {
+                    if tried.len() > 1 {
+                        reason += &format!(", nor has any coarser level (tried {tried:?})");
+                    }
+                    PlanError::NoPath { from, to, deepest: tried[0], reason }
                 }
+                LevelChoice::Number(level) => PlanError::NoPathOnLevel { from, to, level, reason },
             });
         };
         let level = self.db.level(level_number).expect("level in range");
@@ -212,14 +221,6 @@ impl Planner {
                 time_s: t,
             });
         }
-        if path.nodes.len() == 1 {
-            // Start and goal in one node: the sequence is the two exact endpoints, one node duration apart.
-            let node = level.node(path.nodes[0]);
-            let mut last = sequence[0].clone();
-            last.state = to_state.clone();
-            last.time_s = node.mean_duration_s_at(kappa_index).max(0.1 * req.kappa);
-            sequence.push(last);
-        }
         let kappa_values: Vec<f64> = kappas.iter().map(|&(_, k)| k).collect();
         let synthesized = synthesize(&sequence, req.kappa, &kappa_values)
             .map_err(|e| PlanError::Synthesis(e.to_string()))?;
@@ -239,6 +240,32 @@ impl Planner {
             synthesized,
         })
     }
+}
+
+/// Why `path` on `level` is not a movement the demonstrations support, or `None` if it is.
+///
+/// The acceptance criterion: every node of the path must be resolved as finely as the database resolves the
+/// demonstrations themselves, d_k (eq. 17) ≤ the build's split threshold, the spread below which a node is
+/// not split. A node above it merges states the demonstrations keep apart (a coarse level's node spanning
+/// two corridors), so a path through it would join movements no demonstration joins. A path of one node is
+/// no movement at all (start and goal inside one node). Consecutive nodes need no test of their own: the
+/// search only follows transitions a demonstration made (eq. 18).
+pub fn unsupported(level: &Level<'_>, path: &[usize], threshold: f64) -> Option<String> {
+    let l = level.number();
+    if path.len() < 2 {
+        return Some(format!(
+            "on level {l} start and goal fall in one node ({}): that is no movement",
+            path.first().map_or(String::from("none"), |&i| level.node(i).id().0.to_string())
+        ));
+    }
+    path.iter().map(|&i| level.node(i)).find(|n| n.mean_distance() > threshold).map(|n| {
+        format!(
+            "the path on level {l} passes node {} whose spread d_k = {:.3} exceeds the split threshold {threshold} \
+             (the demonstrations are not resolved there)",
+            n.id().0,
+            n.mean_distance()
+        )
+    })
 }
 
 /// Which demonstrations the path follows and where it switches: stay on the current demonstration while

@@ -145,3 +145,49 @@ fn the_search_finds_the_most_probable_path_and_nothing_across_components() {
     assert!(search.shortest_path(&level, start, level.final_node(far).unwrap()).is_none());
     assert_eq!(search.shortest_path(&level, start, start).unwrap().nodes, [start]);
 }
+
+#[test]
+fn no_plan_joins_what_no_demonstration_joins() {
+    let mut p = planner();
+    let deepest = p.db.level_count();
+    // `far` shares nothing with `a`: every level refuses, the coarse ones because their nodes merge the
+    // corridors (the root holds everything), and the reply names the deepest level.
+    let e = p.plan(&request(Endpoint::Start("a".into()), Endpoint::Final("far".into()))).unwrap_err();
+    assert_eq!(e.kind(), "no_path", "{e}");
+    let text = e.to_string();
+    assert!(text.contains(&format!("deepest level tried: {deepest}")), "{text}");
+    assert!(text.contains(&format!("level {deepest} has no path")), "{text}");
+    // On the root level, asked for by number, start and goal are one node: no movement.
+    let root = PlanRequest {
+        level: LevelChoice::Number(1),
+        ..request(Endpoint::Start("a".into()), Endpoint::Final("b".into()))
+    };
+    let e = p.plan(&root).unwrap_err();
+    assert_eq!(e.kind(), "no_path", "{e}");
+    assert!(e.to_string().contains("one node"), "{e}");
+    // A level whose path crosses a node wider than the split threshold is refused with that node.
+    let threshold = p.db.parameters().split_threshold;
+    let coarse = (1..deepest)
+        .find(|&l| {
+            let level = p.db.level(l).unwrap();
+            let a = p.db.demonstration_index("a").unwrap();
+            let b = p.db.demonstration_index("b").unwrap();
+            let (s, g) = (level.start_node(a).unwrap(), level.final_node(b).unwrap());
+            Search::default().shortest_path(&level, s, g).is_some_and(|path| {
+                path.nodes.len() > 1 && path.nodes.iter().any(|&n| level.node(n).mean_distance() > threshold)
+            })
+        })
+        .expect("a coarse level connects a and b through a wide node");
+    let e = p
+        .plan(&PlanRequest {
+            level: LevelChoice::Number(coarse),
+            ..request(Endpoint::Start("a".into()), Endpoint::Final("b".into()))
+        })
+        .unwrap_err();
+    assert!(e.to_string().contains("exceeds the split threshold"), "{e}");
+    // Every accepted plan's nodes are resolved like the demonstrations.
+    let plan = p.plan(&request(Endpoint::Start("a".into()), Endpoint::Final("b".into()))).unwrap();
+    let level = p.db.level(plan.level).unwrap();
+    assert!(plan.path.len() > 1);
+    assert!(plan.path.iter().all(|n| level.node(n.index).mean_distance() <= threshold));
+}

@@ -42,7 +42,8 @@ pub enum Endpoint {
 /// Which level to search.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LevelChoice {
-    /// The deepest level on which start and goal are connected (fine levels may disconnect them).
+    /// The deepest level with a path the demonstrations support (≥ 2 nodes, every node's d_k within the
+    /// build's split threshold): with a fully built tree, the deepest level.
     #[default]
     Auto,
     /// This level (1 = the root).
