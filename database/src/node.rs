@@ -338,6 +338,7 @@ async fn dispatch(shared: &Arc<Shared>, leaf: &str, query: &Query) -> Result<Rep
                     error: s.error,
                     cmps: s.cmp_set.iter().map(|c| c.name.clone()).collect(),
                     time_scales: Vec::new(),
+                    left_out: Vec::new(),
                     statistics: None,
                     build_seconds: None,
                 },
@@ -508,6 +509,7 @@ async fn start_build(shared: &Arc<Shared>, req: api::BuildRequest) -> Result<api
         error: None,
         cmps: Vec::new(),
         time_scales: Vec::new(),
+        left_out: Vec::new(),
         statistics: None,
         build_seconds: None,
     };
@@ -539,7 +541,7 @@ fn run_build(shared: &Arc<Shared>, id: i64, req: &api::BuildRequest) {
             }
         };
     match result {
-        Ok((db, cmps, time_scales)) => {
+        Ok((db, cmps, time_scales, left_out)) => {
             let bytes = db.to_bytes();
             if let Err(e) = store.update_motion_database(id, BuildStatus::Ready, Some(&bytes), None) {
                 tracing::error!("build {id}: cannot store the result: {e}");
@@ -561,6 +563,7 @@ fn run_build(shared: &Arc<Shared>, id: i64, req: &api::BuildRequest) {
                 j.levels_done = stats.levels;
                 j.cmps = cmps;
                 j.time_scales = time_scales;
+                j.left_out = left_out;
                 j.statistics = Some(stats);
                 j.build_seconds = Some(secs);
             });
@@ -577,7 +580,7 @@ fn run_build(shared: &Arc<Shared>, id: i64, req: &api::BuildRequest) {
     }
 }
 
-type Built = (MotionDatabase, Vec<String>, Vec<f64>);
+type Built = (MotionDatabase, Vec<String>, Vec<f64>, Vec<api::LeftOutCmp>);
 
 fn build_from_store(shared: &Shared, id: i64, req: &api::BuildRequest) -> Result<Built, Error> {
     let store =
@@ -597,7 +600,12 @@ fn build_from_store(shared: &Shared, id: i64, req: &api::BuildRequest) -> Result
         })?;
         cmps.push((r.name, cmp));
     }
-    let (library, time_scales) = library_from_cmps(&cmps, req.parameters.sampling_interval_s)?;
+    let (library, time_scales, left_out) = library_from_cmps(&cmps, req.parameters.sampling_interval_s)?;
+    for l in &left_out {
+        tracing::info!("build {id}: CMP {} left out: {}", l.name, l.reason);
+    }
+    let left_out: Vec<api::LeftOutCmp> =
+        left_out.into_iter().map(|l| api::LeftOutCmp { name: l.name, reason: l.reason }).collect();
     let progress_key = shared.keys.db(leaf::BUILD_PROGRESS);
     let db = MotionDatabase::build_with_progress(
         &library,
@@ -617,7 +625,8 @@ fn build_from_store(shared: &Shared, id: i64, req: &api::BuildRequest) -> Result
                 .wait();
         },
     )?;
-    Ok((db, cmps.into_iter().map(|(n, _)| n).collect(), time_scales))
+    let used = library.names().to_vec();
+    Ok((db, used, time_scales, left_out))
 }
 
 /// A CMP was written or deleted: rebuild after the debounce, if a build exists to refresh.

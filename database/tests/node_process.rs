@@ -147,6 +147,29 @@ async fn database_process_serves_records_builds_and_queries() {
         tokio::time::sleep(Duration::from_millis(100)).await;
     }
 
+    // A movement taught but not learned yet does not poison the library: the rebuild leaves it out, says
+    // so, and keeps every κ of the learned ones.
+    let before = client.motion_info().await.unwrap().id;
+    let c4 = Cmp::new(reach_cmp([0.5, 0.0], [0.5, 1.0], 0.0).kinematic().clone());
+    client.put_demonstration(new_demo("demo4", &c4), false).await.unwrap();
+    client.put_cmp(new_cmp("demo4-cmp", "demo4", &c4), false).await.unwrap();
+    let deadline = tokio::time::Instant::now() + Duration::from_secs(30);
+    let rebuilt = loop {
+        let i = client.motion_info().await.unwrap();
+        if i.id != before {
+            break i;
+        }
+        assert!(tokio::time::Instant::now() < deadline, "no rebuild after adding an unlearned CMP");
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    };
+    assert_eq!(rebuilt.time_scales, vec![1.0, 2.0, 3.0]);
+    assert_eq!(rebuilt.demonstrations.len(), 3, "{:?}", rebuilt.demonstrations);
+    let job = client.build_status(rebuilt.id).await.unwrap();
+    assert_eq!(job.left_out.len(), 1, "{job:?}");
+    assert_eq!(job.left_out[0].name, "demo4-cmp");
+    assert!(job.left_out[0].reason.contains("no torques"), "{job:?}");
+    assert!(!job.cmps.contains(&"demo4-cmp".to_string()), "{job:?}");
+
     // Several concurrent clients: distinct names all land; the same name lands exactly once.
     let mut tasks = Vec::new();
     for i in 0..8 {

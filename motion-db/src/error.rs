@@ -10,6 +10,17 @@ pub enum Error {
     #[error("the motion library is empty: give at least one demonstration with at least one sample")]
     EmptyLibrary,
 
+    #[error(
+        "no CMP has learned torques yet ({names}): a motion database associates torques with its nodes; \
+         learn them first (torque-learner learn --cmp <name>)"
+    )]
+    NothingLearned { names: String },
+
+    #[error(
+        "the learned CMPs share no time multiplier κ ({learned}): learn them at a common κ (e.g. 1, 2, 3)"
+    )]
+    NoCommonTimeScale { learned: String },
+
     #[error("demonstration {demonstration:?} has no samples: every demonstration needs at least one state")]
     EmptyDemonstration { demonstration: String },
 

@@ -73,13 +73,78 @@ pub fn sample_cmp(name: &str, cmp: &Cmp, dt: f64, time_scales: &[f64]) -> Result
     Ok(Demonstration { name: name.to_string(), states, phases: r.phases, torques })
 }
 
-/// The motion library of `cmps`, sampled every `dt` seconds, with torques at the κ all of them learned.
-pub fn library_from_cmps(cmps: &[(String, Cmp)], dt: f64) -> Result<(MotionLibrary, Vec<f64>)> {
+/// A CMP a library was built without, and why.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct LeftOut {
+    pub name: String,
+    pub reason: String,
+}
+
+/// The motion library of the learned `cmps`, sampled every `dt` seconds, with torques at the κ all of
+/// them learned; the κ, and the CMPs left out with the reason.
+///
+/// A CMP without any torque DMP (taught, not learned yet) is left out rather than emptying the κ list of
+/// the whole library: the database associates torques with every node, so a movement without them cannot
+/// be in it, and the others stay plannable. No learned CMP at all, or learned CMPs without a common κ,
+/// is an error that says so.
+pub fn library_from_cmps(cmps: &[(String, Cmp)], dt: f64) -> Result<(MotionLibrary, Vec<f64>, Vec<LeftOut>)> {
     if cmps.is_empty() {
         return Err(Error::EmptyLibrary);
     }
-    let time_scales = common_time_scales(cmps);
-    let demos =
-        cmps.iter().map(|(name, cmp)| sample_cmp(name, cmp, dt, &time_scales)).collect::<Result<Vec<_>>>()?;
-    Ok((MotionLibrary::new(demos)?, time_scales))
+    let (learned, unlearned): (Vec<_>, Vec<_>) = cmps.iter().partition(|(_, c)| !c.kappas().is_empty());
+    let left_out: Vec<LeftOut> = unlearned
+        .iter()
+        .map(|(name, _)| LeftOut { name: name.clone(), reason: "no torques learned yet".into() })
+        .collect();
+    if learned.is_empty() {
+        let names = unlearned.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>().join(", ");
+        return Err(Error::NothingLearned { names });
+    }
+    let learned: Vec<(String, Cmp)> = learned.into_iter().cloned().collect();
+    let time_scales = common_time_scales(&learned);
+    if time_scales.is_empty() {
+        let learned = learned.iter().map(|(n, c)| format!("{n}: {:?}", c.kappas())).collect::<Vec<_>>();
+        return Err(Error::NoCommonTimeScale { learned: learned.join("; ") });
+    }
+    let demos = learned
+        .iter()
+        .map(|(name, cmp)| sample_cmp(name, cmp, dt, &time_scales))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((MotionLibrary::new(demos)?, time_scales, left_out))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use primitives::{DmpConfig, Regression};
+
+    fn cmp(kappas: &[f64]) -> Cmp {
+        let times: Vec<f64> = (0..60).map(|k| k as f64 * 0.02).collect();
+        let q: Vec<Vec<f64>> = times.iter().map(|t| vec![t.sin(), 0.5 * t]).collect();
+        let (mut c, _) = Cmp::fit(&times, &q, &DmpConfig::default(), Regression::default()).unwrap();
+        for &k in kappas {
+            let slow: Vec<f64> = times.iter().map(|t| t * k).collect();
+            let tau: Vec<Vec<f64>> = times.iter().map(|t| vec![1.0 + t, -t]).collect();
+            c.fit_torque(k, &slow, &tau, &DmpConfig::default(), Regression::default()).unwrap();
+        }
+        c
+    }
+
+    #[test]
+    fn a_cmp_without_torques_is_left_out_not_the_library_emptied() {
+        let cmps = vec![
+            ("a".to_string(), cmp(&[1.0, 2.0])),
+            ("b".to_string(), cmp(&[1.0, 2.0, 3.0])),
+            ("taught".to_string(), cmp(&[])),
+        ];
+        let (library, kappas, left_out) = library_from_cmps(&cmps, 0.01).unwrap();
+        assert_eq!(kappas, vec![1.0, 2.0]);
+        assert_eq!(library.names(), ["a", "b"]);
+        assert_eq!(left_out, [LeftOut { name: "taught".into(), reason: "no torques learned yet".into() }]);
+        let e = library_from_cmps(&cmps[2..], 0.01).unwrap_err();
+        assert!(matches!(e, Error::NothingLearned { .. }) && e.to_string().contains("taught"), "{e}");
+        let apart = vec![("a".to_string(), cmp(&[1.0])), ("b".to_string(), cmp(&[2.0]))];
+        let e = library_from_cmps(&apart, 0.01).unwrap_err();
+        assert!(e.to_string().contains("a: [1.0]") && e.to_string().contains("b: [2.0]"), "{e}");
+    }
 }

@@ -107,9 +107,19 @@ pub struct BuildJob {
     /// CMPs the build used and the κ of the torques it associated.
     pub cmps: Vec<String>,
     pub time_scales: Vec<f64>,
+    /// CMPs of the library the build did not use, each with why (e.g. no torques learned yet).
+    #[serde(default)]
+    pub left_out: Vec<LeftOutCmp>,
     pub statistics: Option<BuildStatistics>,
     /// Wall-clock build time [s] once finished.
     pub build_seconds: Option<f64>,
+}
+
+/// A CMP a build left out.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LeftOutCmp {
+    pub name: String,
+    pub reason: String,
 }
 
 /// Published on `build/progress` after every level.
