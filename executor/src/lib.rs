@@ -3,6 +3,7 @@
 //! Runs a CMP (or a kinematic DMP alone) at a time scale κ with one of the paper's controllers and
 //! measures how well the arm tracked it:
 //! - [`reference`]: the desired trajectory, stepped allocation-free once per control period;
+//! - [`movement_limits`]: whether a movement stays within the robot's limits, checked before it runs;
 //! - [`run`]: one run (approach, movement, aborts) over the robot keys;
 //! - [`tracking`]: e(t) of eq. 20 and Table I's statistics;
 //! - [`live`], [`recording`]: the live stream and the MCAP recording of a run;
@@ -15,6 +16,7 @@
 //! Model-free: nothing here knows the robot's dynamics.
 
 pub mod live;
+pub mod movement_limits;
 pub mod node;
 pub mod recording;
 pub mod reference;

@@ -175,6 +175,15 @@ impl Executor {
                 format!("CMP {:?} has {} joints, the robot {}", req.cmp, cmp.dof(), client.dof()),
             ));
         }
+        let info = client.info();
+        crate::movement_limits::check(&cmp, req.kappa, req.controller, &info.limits, info.period).map_err(
+            |why| {
+                ErrorReply::new(
+                    "bad_request",
+                    format!("CMP {:?} at kappa = {} cannot be run on this robot: {why}", req.cmp, req.kappa),
+                )
+            },
+        )?;
 
         // Claim the robot (re-checked under the lock: two requests may have passed the check above).
         let id = {
