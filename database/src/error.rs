@@ -44,6 +44,11 @@ pub enum Error {
     #[error("{kind} {name:?} is still used by {used_by}: delete those first")]
     InUse { kind: RecordKind, name: String, used_by: String },
 
+    #[error(
+        "CMP {name:?} is a taught movement's: a synthesized CMP cannot replace it (name the plan otherwise)"
+    )]
+    TaughtName { name: String },
+
     #[error("{kind} name {name:?} is invalid: {reason}")]
     InvalidName { kind: RecordKind, name: String, reason: String },
 

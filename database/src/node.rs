@@ -60,7 +60,7 @@ pub fn error_reply(e: impl Into<Error>) -> ErrorReply {
         Error::NotFound { .. }
         | Error::Motion(motion_db::Error::UnknownDemonstration { .. })
         | Error::Motion(motion_db::Error::UnknownTimeScale { .. }) => "unknown_id",
-        Error::AlreadyExists { .. } | Error::InUse { .. } => "conflict",
+        Error::AlreadyExists { .. } | Error::InUse { .. } | Error::TaughtName { .. } => "conflict",
         Error::Busy { .. } => "busy",
         Error::Sqlite { .. } | Error::Io { .. } | Error::CorruptStore { .. } | Error::NewerSchema { .. } => {
             "internal"
@@ -530,7 +530,21 @@ fn update_job(shared: &Shared, id: i64, f: impl FnOnce(&mut api::BuildJob)) {
 fn run_build(shared: &Arc<Shared>, id: i64, req: &api::BuildRequest) {
     let _one_at_a_time = shared.build_lock.lock().unwrap_or_else(|p| p.into_inner());
     let started = Instant::now();
-    let result = build_from_store(shared, id, req);
+    // A panic in the build (a bug, not bad input: that is refused above) fails the job instead of leaving
+    // it "building" and the thread dead.
+    let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| build_from_store(shared, id, req)))
+        .unwrap_or_else(|panic| {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            Err(Error::InvalidValue {
+                field: "build",
+                value: format!("job {id}"),
+                expected: format!("a build that completes (it panicked: {what}; please report it)"),
+            })
+        });
     let mut store =
         match Store::open_file(&shared.store_path, StoreOptions { quick_check: false, ..Default::default() })
         {

@@ -5,7 +5,9 @@ use std::time::Duration;
 
 use primitives::{Cmp, Dmp, DmpConfig, Regression};
 use protocol::client::DbClient;
-use protocol::msg::db::{BuildRequest, BuildStatus, NearestRequest, NewCmp, NewDemonstration, Provenance};
+use protocol::msg::db::{
+    BuildParameters, BuildRequest, BuildStatus, NearestRequest, NewCmp, NewDemonstration, Provenance,
+};
 use protocol::Keys;
 use test_support::fixtures::min_jerk;
 use test_support::process::Process;
@@ -128,6 +130,24 @@ async fn database_process_serves_records_builds_and_queries() {
     let e =
         client.nearest(deepest, &NearestRequest { state: Some(vec![0.0; 3]), q: None }).await.unwrap_err();
     assert_eq!(e.remote().unwrap().kind, "bad_request", "{e}");
+    // Finite but absurd: refused, where the search once panicked and left the client an empty reply.
+    let e =
+        client.nearest(deepest, &NearestRequest { state: None, q: Some(vec![1e308; 2]) }).await.unwrap_err();
+    assert_eq!(e.remote().unwrap().kind, "bad_request", "{e}");
+    for bad in [
+        BuildRequest {
+            parameters: BuildParameters { sampling_interval_s: 1e-300, ..Default::default() },
+            ..req.clone()
+        },
+        BuildRequest {
+            parameters: BuildParameters { sampling_interval_s: 1e308, ..Default::default() },
+            ..req.clone()
+        },
+    ] {
+        let e = client.start_build(&bad).await.unwrap_err();
+        let r = e.remote().unwrap();
+        assert!(r.kind == "bad_request" && r.error.contains("sampling_interval_s"), "{e}");
+    }
     let whole =
         motion_db::MotionDatabase::from_bytes(&client.motion_database_bytes().await.unwrap()).unwrap();
     assert_eq!(whole.level_count(), deepest);

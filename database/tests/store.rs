@@ -114,6 +114,14 @@ fn cmps_runs_and_references() {
         store.put_cmp(&synthesized_cmp("new-1"), WriteMode::Create),
         Err(Error::AlreadyExists { kind: RecordKind::Cmp, .. })
     ));
+    // A plan named like a taught movement cannot replace its CMP (and learned torques), even asked to;
+    // a synthesized CMP can be replaced by a newer plan, and the taught one by a relearned one.
+    let before = store.get_cmp("cmp-a").unwrap();
+    let err = store.put_cmp(&synthesized_cmp("cmp-a"), WriteMode::Overwrite).unwrap_err();
+    assert!(matches!(err, Error::TaughtName { .. }) && err.to_string().contains("cmp-a"), "{err}");
+    assert_eq!(store.get_cmp("cmp-a").unwrap(), before);
+    store.put_cmp(&synthesized_cmp("new-1"), WriteMode::Overwrite).unwrap();
+    store.put_cmp(&demonstrated_cmp("cmp-a", "reach-a"), WriteMode::Overwrite).unwrap();
 
     let by_kind = |kind| {
         let filter = CmpFilter { kind: Some(kind), ..Default::default() };

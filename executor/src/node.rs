@@ -118,12 +118,9 @@ impl Executor {
                 "run needs a body {\"cmp\": \"<name>\", \"controller\": \"C_high\" | \"C_low\" | \"C_low+tau_ff\", \"kappa\": 1}",
             ));
         }
-        if !(req.kappa.is_finite() && req.kappa > 0.0) {
-            return Err(ErrorReply::new(
-                "bad_request",
-                format!("kappa = {} must be a positive number", req.kappa),
-            ));
-        }
+        protocol::msg::bounds::check_kappa(req.kappa)?;
+        // Options are checked here, at the edge, before the CMP is loaded or the robot claimed.
+        req.options.check(None)?;
         if let Some(j) = *self.current.lock().unwrap_or_else(|p| p.into_inner()) {
             return Err(ErrorReply::new(
                 "busy",

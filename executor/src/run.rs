@@ -147,38 +147,8 @@ pub fn execute_live(
         return Err(RunError::Dof { robot: dof, movement: reference.dof() });
     }
     options.gains.validate(dof)?;
-    for (what, v) in [
-        ("approach_speed", options.approach_speed),
-        ("error_bound", options.error_bound),
-        ("state_timeout", options.state_timeout),
-    ] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(RunError::Options(format!("{what} = {v} must be a positive number")));
-        }
-    }
-    for (what, v) in [("settle", options.settle), ("hold_after", options.hold_after)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(RunError::Options(format!("{what} = {v} must be ≥ 0 s")));
-        }
-    }
-    let push = match &options.push {
-        Some(p) if p.torque.len() != dof => {
-            return Err(RunError::Options(format!(
-                "push.torque has {} entries, the robot {dof} joints",
-                p.torque.len()
-            )))
-        }
-        Some(p)
-            if !(p.at.is_finite() && p.at >= 0.0 && p.duration.is_finite() && p.duration > 0.0)
-                || p.torque.iter().any(|t| !t.is_finite()) =>
-        {
-            return Err(RunError::Options(format!(
-                "push needs at ≥ 0 s, duration > 0 s and finite torques, got {p:?}"
-            )))
-        }
-        Some(p) => Some(Disturbance { tau: p.torque.clone(), duration: p.duration }),
-        None => None,
-    };
+    options.check(Some(dof)).map_err(|e| RunError::Options(e.to_string()))?;
+    let push = options.push.as_ref().map(|p| Disturbance { tau: p.torque.clone(), duration: p.duration });
     let mut pushed = false;
     let start = reference.start().to_vec();
     for (j, (q, l)) in start.iter().zip(&info.limits).enumerate() {
@@ -212,6 +182,16 @@ pub fn execute_live(
     let mut seq = here.seq;
     let mut t = 0.0;
     while t < approach.duration() + options.settle {
+        if live.is_some_and(Live::cancelled) {
+            let _ = d.client.set_mode(RobotMode::Hold);
+            return Ok(RunResult {
+                controller,
+                time_scale: reference.time_scale(),
+                outcome: RunOutcome::Aborted("cancelled on request during the approach to the start".into()),
+                tracking: TrackingStats::new(dof).summary(),
+                samples: RunSamples::with_capacity(dof, 0),
+            });
+        }
         approach.position_into(t, &mut q_d);
         fill_impedance(seq, &q_d, &zeros, &options.gains, Controller::High, &mut cmd);
         d.send(&cmd).map_err(RunError::Robot)?;

@@ -43,25 +43,25 @@ impl Default for BuildParameters {
 impl BuildParameters {
     /// Checks every field, naming the first bad one.
     pub fn validate(&self) -> Result<()> {
-        if !(self.sampling_interval_s.is_finite() && self.sampling_interval_s > 0.0) {
+        if !(1e-4..=1.0).contains(&self.sampling_interval_s) {
             return Err(Error::InvalidParameter {
                 name: "sampling_interval_s",
                 value: self.sampling_interval_s.to_string(),
-                expected: "a finite interval > 0 s (e.g. 0.01)",
+                expected: "an interval in [1e-4, 1] s (e.g. 0.01)",
             });
         }
-        if !(self.split_threshold.is_finite() && self.split_threshold >= 0.0) {
+        if !(0.0..=100.0).contains(&self.split_threshold) {
             return Err(Error::InvalidParameter {
                 name: "split_threshold",
                 value: self.split_threshold.to_string(),
-                expected: "a finite distance ≥ 0 (e.g. 0.05)",
+                expected: "a distance in [0, 100] (e.g. 0.05)",
             });
         }
-        if self.max_kmeans_iterations == 0 {
+        if !(1..=10_000).contains(&self.max_kmeans_iterations) {
             return Err(Error::InvalidParameter {
                 name: "max_kmeans_iterations",
-                value: "0".into(),
-                expected: "at least 1 (e.g. 100)",
+                value: self.max_kmeans_iterations.to_string(),
+                expected: "1..=10000 (e.g. 100)",
             });
         }
         if !(1..=1000).contains(&self.max_levels) {

@@ -67,7 +67,7 @@ pub enum Error {
     #[error("query state has {found} values, expected {expected} (= 2 × {dof} joints, [q1, q̇1, …, qd, q̇d])")]
     StateDimension { expected: usize, found: usize, dof: usize },
 
-    #[error("query state[{index}] is {value}, expected a finite number")]
+    #[error("query state[{index}] is {value}, expected a finite number of magnitude ≤ 1e6 (rad, rad/s)")]
     NonFiniteQuery { index: usize, value: f64 },
 
     // ----- motion database: persistence -----

@@ -228,12 +228,18 @@ impl MotionDatabase {
                 dof: self.dof,
             });
         }
-        match state.iter().position(|v| !v.is_finite()) {
+        // Beyond MAX_QUERY_MAGNITUDE squared distances overflow to infinity and every bound of the search
+        // becomes NaN; no joint angle or velocity comes near it.
+        match state.iter().position(|v| !(v.is_finite() && v.abs() <= MAX_QUERY_MAGNITUDE)) {
             Some(index) => Err(Error::NonFiniteQuery { index, value: state[index] }),
             None => Ok(()),
         }
     }
 }
+
+/// The largest magnitude of a query state's entry (rad, rad/s): far beyond any arm, far below where
+/// squared distances overflow.
+pub const MAX_QUERY_MAGNITUDE: f64 = 1e6;
 
 /// One level of the database: its nodes, transition graph and demonstration paths.
 ///

@@ -118,6 +118,12 @@ fn tiny_example_matches_hand_computation() {
     assert_eq!(level.nearest_node(&[2.0, 0.0]).unwrap().index, 0);
     assert_eq!(level.nearest_node(&[9.0, 0.0]).unwrap().index, 1);
     assert_eq!(db.nearest_node(1, &[9.0, 0.0]).unwrap().index, 0);
+    // Absurd but finite queries are refused, not searched with NaN bounds (which found no node).
+    for bad in [[1e308, 0.0], [0.0, -1e7], [f64::INFINITY, 0.0]] {
+        let e = level.nearest_node(&bad).unwrap_err();
+        assert!(e.to_string().contains("≤ 1e6"), "{bad:?}: {e}");
+    }
+    assert_eq!(level.nearest_node(&[1e6, 0.0]).unwrap().index, 1);
 }
 
 /// Per-sample node index (local to the level) reconstructed from the demonstration paths.
@@ -437,8 +443,13 @@ fn bad_input_is_rejected_with_clear_errors() {
     let library = MotionLibrary::new(vec![ok()]).unwrap();
     for bad in [
         BuildParameters { sampling_interval_s: 0.0, ..Default::default() },
+        // Finite but absurd: a sample per 1e-300 s, or one per 1e308 s.
+        BuildParameters { sampling_interval_s: 1e-300, ..Default::default() },
+        BuildParameters { sampling_interval_s: 1e308, ..Default::default() },
         BuildParameters { split_threshold: f64::NAN, ..Default::default() },
+        BuildParameters { split_threshold: 1e300, ..Default::default() },
         BuildParameters { max_kmeans_iterations: 0, ..Default::default() },
+        BuildParameters { max_kmeans_iterations: u32::MAX, ..Default::default() },
         BuildParameters { max_levels: 0, ..Default::default() },
     ] {
         assert!(matches!(MotionDatabase::build(&library, &bad), Err(Error::InvalidParameter { .. })));

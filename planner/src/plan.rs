@@ -129,9 +129,7 @@ impl Planner {
 
     /// Plan `req` (see the module documentation). Deterministic.
     pub fn plan(&mut self, req: &PlanRequest) -> Result<Plan, PlanError> {
-        if !(req.kappa.is_finite() && req.kappa > 0.0) {
-            return Err(PlanError::BadRequest(format!("kappa = {} must be a positive number", req.kappa)));
-        }
+        protocol::msg::bounds::check_kappa(req.kappa).map_err(|e| PlanError::BadRequest(e.to_string()))?;
         let kappa_index = self.db.time_scale_index(req.kappa).map_err(|_| PlanError::KappaNotInDatabase {
             kappa: req.kappa,
             known: self.db.time_scales().to_vec(),

@@ -158,6 +158,28 @@ async fn table_one_upper_half_compliance_recording_and_errors() {
     let r = e.remote().unwrap();
     assert_eq!(r.kind, "not_learned");
     assert!(r.error.contains("[1.0, 2.0, 3.0]"), "{}", r.error);
+    // Finite but absurd values are refused at the edge, naming the field and its range (they once
+    // panicked the run thread or ran an approach that never ended).
+    let absurd = |f: &dyn Fn(&mut RunRequest)| {
+        let mut r = req(name, 1.0, Controller::High);
+        f(&mut r);
+        r
+    };
+    for (r, field) in [
+        (absurd(&|r| r.options.state_timeout = 1e308), "state_timeout"),
+        (absurd(&|r| r.options.approach_speed = 1e-300), "approach_speed"),
+        (absurd(&|r| r.options.hold_after = 1e308), "hold_after"),
+        (absurd(&|r| r.kappa = 1e308), "kappa"),
+    ] {
+        let e = exec.start(&r).await.unwrap_err();
+        let remote = e.remote().unwrap();
+        assert_eq!(remote.kind, "bad_request", "{field}: {e}");
+        assert!(remote.error.contains(field) && remote.error.contains('['), "{field}: {e}");
+    }
+    let mut long = learn_request(name);
+    long.run_limit_s = 1e308;
+    let e = learner.start(&long).await.unwrap_err();
+    assert!(e.to_string().contains("run_limit_s"), "{e}");
     // A torque learned for one C_low is refused under another (here C_high / 10); C_low alone runs.
     let mut other = req(name, 1.0, Controller::LowWithFeedForward);
     other.options.gains.low_ratio = 10.0;

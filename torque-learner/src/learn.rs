@@ -49,13 +49,16 @@ impl LearnError {
 
 /// Checks a request as far as it can be checked without the robot (κ, gains, the run limit).
 pub fn check_request(req: &LearnRequest) -> Result<(), LearnError> {
-    if req.kappas.is_empty() {
-        return Err(LearnError::BadRequest("no kappa to learn (give e.g. [1, 2, 3])".into()));
+    use protocol::msg::bounds;
+    if req.kappas.is_empty() || req.kappas.len() > bounds::MAX_KAPPAS {
+        return Err(LearnError::BadRequest(format!(
+            "{} kappas given: learn 1 to {} per request (e.g. [1, 2, 3])",
+            req.kappas.len(),
+            bounds::MAX_KAPPAS
+        )));
     }
     for (i, &k) in req.kappas.iter().enumerate() {
-        if !(k.is_finite() && k > 0.0) {
-            return Err(LearnError::BadRequest(format!("kappa = {k} must be a positive number")));
-        }
+        bounds::check_kappa(k).map_err(|e| LearnError::BadRequest(e.to_string()))?;
         if req.kappas[..i].iter().any(|&o| (o - k).abs() <= primitives::KAPPA_TOLERANCE) {
             return Err(LearnError::BadRequest(format!("kappa = {k} is given twice")));
         }
@@ -64,12 +67,10 @@ pub fn check_request(req: &LearnRequest) -> Result<(), LearnError> {
         GainsError::Length(..) => Ok(()), // checked against the robot by the executor
         e => Err(LearnError::BadRequest(e.to_string())),
     })?;
-    if !(req.run_limit_s.is_finite() && req.run_limit_s > 0.0) {
-        return Err(LearnError::BadRequest(format!(
-            "run_limit_s = {} must be a positive number of seconds (e.g. 300)",
-            req.run_limit_s
-        )));
-    }
+    bounds::check("run_limit_s", req.run_limit_s, &bounds::RUN_LIMIT, "s (e.g. 300)")
+        .map_err(|e| LearnError::BadRequest(e.to_string()))?;
+    // The joint count is the robot's, which the executor checks.
+    req.options.check(None).map_err(|e| LearnError::BadRequest(e.to_string()))?;
     Ok(())
 }
 

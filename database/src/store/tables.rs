@@ -190,6 +190,20 @@ impl Ctx<'_> {
                 }
             }
         }
+        // A taught movement's CMP (and the torques learned for it) is never replaced by a synthesized one:
+        // a plan named like a demonstration would otherwise overwrite what the library is built from.
+        if cmp.provenance.kind() == ProvenanceKind::Synthesized {
+            let existing: Option<String> = self
+                .conn
+                .query_row("SELECT provenance_kind FROM cmps WHERE name = ?1", params![cmp.name], |r| {
+                    r.get(0)
+                })
+                .optional()
+                .map_err(|e| self.err(e))?;
+            if existing.as_deref() == Some(ProvenanceKind::Demonstrated.as_str()) {
+                return Err(Error::TaughtName { name: cmp.name.clone() });
+            }
+        }
         let provenance = serde_json::to_string(&cmp.provenance).expect("provenance serializes");
         let time_scales = serde_json::to_string(&cmp.time_scales).expect("floats serialize");
         let revision: i64 = self

@@ -430,20 +430,21 @@ impl BuildParameters {
         FieldError::check(
             "sampling_interval_s",
             self.sampling_interval_s,
-            self.sampling_interval_s.is_finite() && self.sampling_interval_s > 0.0,
-            "a finite interval > 0 s (e.g. 0.01)",
+            (1e-4..=1.0).contains(&self.sampling_interval_s),
+            "an interval in [1e-4, 1] s (e.g. 0.01; the robot's period is 1e-3, and beyond 1 s a reach is a \
+             few samples)",
         )?;
         FieldError::check(
             "split_threshold",
             self.split_threshold,
-            self.split_threshold.is_finite() && self.split_threshold >= 0.0,
-            "a finite distance ≥ 0 (e.g. 0.05)",
+            (0.0..=100.0).contains(&self.split_threshold),
+            "a distance in [0, 100] (e.g. 0.05; a whole arm's state space spans ~10)",
         )?;
         FieldError::check(
             "max_kmeans_iterations",
             self.max_kmeans_iterations,
-            self.max_kmeans_iterations >= 1,
-            "at least 1 (e.g. 100)",
+            (1..=10_000).contains(&self.max_kmeans_iterations),
+            "1..=10000 (e.g. 100)",
         )?;
         FieldError::check(
             "max_levels",

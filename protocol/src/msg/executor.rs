@@ -137,6 +137,35 @@ pub struct RunOptions {
     pub push: Option<Push>,
 }
 
+impl RunOptions {
+    /// Every option within its documented range (`crate::msg::bounds`); with `dof`, the push sized for
+    /// that many joints. The gains are checked by [`Gains::validate`].
+    pub fn check(&self, dof: Option<usize>) -> Result<(), crate::msg::FieldError> {
+        use crate::msg::bounds::{self, check};
+        check("approach_speed", self.approach_speed, &bounds::APPROACH_SPEED, "rad/s")?;
+        check("error_bound", self.error_bound, &bounds::ERROR_BOUND, "rad")?;
+        check("state_timeout", self.state_timeout, &bounds::STATE_TIMEOUT, "s")?;
+        check("settle", self.settle, &bounds::SETTLE, "s")?;
+        check("hold_after", self.hold_after, &bounds::SETTLE, "s")?;
+        if let Some(p) = &self.push {
+            if let Some(dof) = dof {
+                crate::msg::FieldError::check(
+                    "push.torque",
+                    format!("{} entries", p.torque.len()),
+                    p.torque.len() == dof,
+                    &format!("one torque per joint ({dof})"),
+                )?;
+            }
+            check("push.at", p.at, &bounds::PUSH_AT, "s")?;
+            check("push.duration", p.duration, &bounds::PUSH_DURATION, "s")?;
+            for &t in &p.torque {
+                check("push.torque", t, &bounds::PUSH_TORQUE, "N·m")?;
+            }
+        }
+        Ok(())
+    }
+}
+
 /// A disturbance torque pulse applied `at` seconds into the movement for `duration` seconds.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Push {

@@ -1,6 +1,7 @@
 //! Message types, one file per family. High-rate stream types implement [`crate::codec::CdrMessage`];
 //! query payloads and replies are plain serde types carried as JSON.
 
+pub mod bounds;
 pub mod db;
 pub mod executor;
 pub mod human;
