@@ -256,6 +256,10 @@ pub struct McapFile {
     bytes: Vec<u8>,
 }
 
+/// The largest record or (decompressed) chunk a recording may hold: 256 MiB, far above the chunks writers
+/// make (reach's and the mcap CLI's are ~1 MiB) and an allocation any host running reach can make.
+pub const MAX_RECORD_BYTES: usize = 256 << 20;
+
 impl McapFile {
     pub fn open(path: &Path) -> Result<Self, RecordingError> {
         let bytes = std::fs::read(path).map_err(|e| RecordingError::Io {
@@ -266,7 +270,8 @@ impl McapFile {
         Self::from_bytes(bytes, path)
     }
 
-    /// Check the magic and keep `bytes`; `path` names the file in errors.
+    /// Check the magic and every record's length (see `check_record_lengths`) and keep `bytes`; `path`
+    /// names the file in errors.
     pub fn from_bytes(bytes: Vec<u8>, path: &Path) -> Result<Self, RecordingError> {
         if bytes.len() < 8 || &bytes[..8] != mcap::MAGIC {
             return Err(RecordingError::Format {
@@ -277,7 +282,9 @@ impl McapFile {
                 ),
             });
         }
-        Ok(Self { path: path.to_path_buf(), bytes })
+        let file = Self { path: path.to_path_buf(), bytes };
+        file.check_record_lengths()?;
+        Ok(file)
     }
 
     fn format(&self, e: impl std::fmt::Display) -> RecordingError {
@@ -294,6 +301,31 @@ impl McapFile {
 
     fn stream(&self) -> Result<mcap::MessageStream<'_>, RecordingError> {
         mcap::MessageStream::new(&self.bytes).map_err(|e| self.format(e))
+    }
+
+    /// Every record, inside chunks too, read once with lengths capped at [`MAX_RECORD_BYTES`] and chunk CRCs
+    /// checked before their records are used. `mcap::MessageStream` caps nothing: a corrupt length inside a
+    /// chunk (one flipped byte of compressed data) made it reserve exabytes and abort the process. What
+    /// passes here, the stream then reads with allocations within that cap.
+    fn check_record_lengths(&self) -> Result<(), RecordingError> {
+        use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+        let options = LinearReaderOptions::default()
+            .with_record_length_limit(MAX_RECORD_BYTES)
+            .with_prevalidate_chunk_crcs(true);
+        let mut reader = LinearReader::new_with_options(options);
+        let mut at = 0;
+        while let Some(event) = reader.next_event() {
+            match event.map_err(|e| self.format(e))? {
+                LinearReadEvent::ReadRequest(need) => {
+                    let n = need.min(self.bytes.len() - at);
+                    reader.insert(n).copy_from_slice(&self.bytes[at..at + n]);
+                    reader.notify_read(n);
+                    at += n;
+                }
+                LinearReadEvent::Record { .. } => {}
+            }
+        }
+        Ok(())
     }
 
     /// Every channel with its schema and message count, in topic order.
@@ -438,8 +470,9 @@ mod tests {
         let err = McapFile::open(&dir.join("bad.mcap")).err().unwrap().to_string();
         assert!(err.contains("MCAP magic"), "{err}");
         let bytes = std::fs::read(&path).unwrap();
-        let cut = McapFile::from_bytes(bytes[..bytes.len() / 2].to_vec(), Path::new("cut.mcap")).unwrap();
-        assert!(cut.cdr_messages::<RobotState>("reach/robot/lwr/state").is_err());
+        let cut = McapFile::from_bytes(bytes[..bytes.len() / 2].to_vec(), Path::new("cut.mcap"));
+        let err = cut.err().unwrap().to_string();
+        assert!(err.contains("cut.mcap") && err.contains("ended in the middle"), "{err}");
         let _ = std::fs::remove_dir_all(&dir);
     }
 }

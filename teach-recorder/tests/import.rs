@@ -156,3 +156,48 @@ fn mcap_imports_read_joint_state_channels_and_refuse_broken_files() {
     let e = failure(&import(dir.path(), &["--mcap", garbage.to_str().unwrap(), "--name", "x"]));
     assert!(e.contains("message 0") && e.contains("does not decode as sensor_msgs/msg/JointState"), "{e}");
 }
+
+/// Every single-byte corruption of a small recording is an error or a (possibly different) table, never
+/// a panic: each byte flipped in turn, read in process.
+#[test]
+fn no_flipped_byte_of_an_mcap_panics_the_import() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("small.mcap");
+    let mut w = McapWriter::create(&path).unwrap();
+    let c = w.add_cdr_channel::<JointState>("/joint_states").unwrap();
+    for (k, (t, q)) in movement(0.1).into_iter().enumerate() {
+        let m = JointState {
+            stamp_sec: t.floor() as i32,
+            stamp_nanosec: ((t - t.floor()) * 1e9).round() as u32,
+            frame_id: String::new(),
+            name: vec!["a1".into(), "a2".into()],
+            position: q.to_vec(),
+            velocity: vec![],
+            effort: vec![],
+        };
+        w.write_cdr(c, &m, k as u64, k as u64).unwrap();
+    }
+    w.finish().unwrap();
+    let good = std::fs::read(&path).unwrap();
+    teach_recorder::import::read_mcap(&path, None).expect("the intact recording reads");
+    let flipped = dir.path().join("flipped.mcap");
+    let mut panics = Vec::new();
+    for i in 0..good.len() {
+        for mask in [0xFFu8, 0x80] {
+            let mut bytes = good.clone();
+            bytes[i] ^= mask;
+            std::fs::write(&flipped, &bytes).unwrap();
+            let read = std::panic::catch_unwind(|| teach_recorder::import::read_mcap(&flipped, None));
+            if read.is_err() {
+                panics.push((i, mask));
+            }
+        }
+    }
+    assert!(
+        panics.is_empty(),
+        "{} of {} flips panicked, e.g. {:?}",
+        panics.len(),
+        2 * good.len(),
+        &panics[..panics.len().min(10)]
+    );
+}
