@@ -49,6 +49,10 @@ struct HumanArgs {
     /// Scenario used when a guide request names none.
     #[arg(long, default_value = "scenarios/default.toml", value_name = "FILE.toml")]
     scenario: std::path::PathBuf,
+    /// A directory whose .toml scenario files guide requests may name (repeat for more); the --scenario
+    /// file's directory is always one. Requests naming any other file are refused unread.
+    #[arg(long = "scenario-dir", value_name = "DIR")]
+    scenario_dirs: Vec<std::path::PathBuf>,
     /// How long a guide waits for the robot to answer its info query [s].
     #[arg(long, default_value_t = 10.0, value_name = "S")]
     connect_timeout: f64,
@@ -173,6 +177,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                 let options = plant_sim::human::node::HumanOptions {
                     seed: args.seed,
                     scenario: args.scenario,
+                    scenario_dirs: args.scenario_dirs,
                     connect_timeout: Duration::from_secs_f64(args.connect_timeout),
                 };
                 let ctrl_c = protocol::cli::ctrl_c();

@@ -45,6 +45,16 @@ async fn misuse_gets_clear_replies_and_loses_no_data() {
     assert!(k == "bad_request" && e.contains("teach mode"), "{k}: {e}");
     let (k, e) = kind(query(s, &keys.human("guide"), Some(json!({"movement": "nope"}))).await);
     assert!(k == "bad_request" && e.contains("no movement \"nope\""), "{k}: {e}");
+    // A request may name only scenario files of the allowed directories: any other file is refused
+    // unread (it once answered with a parse error quoting the file's first line).
+    let secret = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(secret.path(), "root:x:0:0:secret\n").unwrap();
+    for file in [secret.path().to_str().unwrap(), "/etc/passwd", "scenarios/../Cargo.toml"] {
+        let req = json!({"scenario": file, "movement": "reach-a"});
+        let (k, e) = kind(query(s, &keys.human("guide"), Some(req)).await);
+        assert!(k == "bad_request" && e.contains("scenario files are read only from"), "{file}: {k}: {e}");
+        assert!(!e.contains("root:") && !e.contains("[workspace]"), "{file}: {e}");
+    }
 
     // Put the arm at the start of reach-a, start, and start again.
     let scenario = plant_sim::human::Scenario::load(&common::default_scenario()).unwrap();

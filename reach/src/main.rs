@@ -166,7 +166,8 @@ impl ProgressLine {
     }
 }
 
-async fn start(args: &WorldArgs) -> anyhow::Result<World> {
+/// Start every stage; the simulated human may also read the scenario files of `scenario_dir`.
+async fn start(args: &WorldArgs, scenario_dir: Option<&std::path::Path>) -> anyhow::Result<World> {
     let mut plant_args = vec![];
     let mut executor_args = vec![];
     if args.realtime {
@@ -197,7 +198,7 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
         "connect" => vec!["--connect-viewer".to_string()],
         file => vec!["--save".to_string(), file.to_string()],
     });
-    let options = WorldOptions {
+    let mut options = WorldOptions {
         data_dir: args.data_dir.clone(),
         plant_args,
         executor_args,
@@ -206,6 +207,14 @@ async fn start(args: &WorldArgs) -> anyhow::Result<World> {
         launch: Launch { log_dir: args.log_dir.clone(), network, ..Launch::default() },
         ..WorldOptions::default()
     };
+
+    if let Some(d) = scenario_dir {
+        options.scenario_dirs.push(if d.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            d.to_path_buf()
+        });
+    }
     World::start(&options).await.map_err(|e| anyhow::anyhow!("starting the stages: {e}"))
 }
 
@@ -214,7 +223,7 @@ async fn main() -> anyhow::Result<()> {
     protocol::cli::init_tracing();
     match Cli::parse().command {
         Command::Up(args) => {
-            let world = start(&args).await?;
+            let world = start(&args, None).await?;
             let attach = args.router.as_ref().unwrap_or(&args.listen);
             eprintln!("every stage is up; attach on {attach} (Ctrl-C stops them)");
             for s in [
@@ -310,7 +319,7 @@ async fn main() -> anyhow::Result<()> {
                 (1..feedforward.len()).all(|i| !feedforward[..i].contains(&feedforward[i])),
                 "--feedforward names a method twice"
             );
-            let world = start(&args).await?;
+            let world = start(&args, scenario.parent()).await?;
             let t = std::time::Instant::now();
             let options = PaperOptions {
                 scenario,

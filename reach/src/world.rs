@@ -40,6 +40,8 @@ pub struct WorldOptions {
     pub executor_args: Vec<String>,
     /// Seed of the simulated human.
     pub human_seed: u64,
+    /// Directories whose scenario files the simulated human may read (`plant-sim human --scenario-dir`).
+    pub scenario_dirs: Vec<PathBuf>,
     /// Also listen on this endpoint in this process (so that clients can attach), e.g. tcp/127.0.0.1:7447.
     /// Mesh only: behind a router, clients attach to the router.
     pub listen: Option<String>,
@@ -56,6 +58,7 @@ impl Default for WorldOptions {
             plant_args: vec![],
             executor_args: vec![],
             human_seed: 7,
+            scenario_dirs: vec![crate::stages::workspace_root().join("scenarios")],
             listen: None,
             monitor: None,
             launch: Launch::default(),
@@ -98,12 +101,17 @@ impl World {
             std::slice::from_ref(&plant.endpoint),
         )?;
         let seed = o.human_seed.to_string();
-        let human = l.start(
-            "human",
-            "plant-sim",
-            &["human", "--seed", &seed],
-            &[plant.endpoint.clone(), database.endpoint.clone()],
-        )?;
+        let mut human_args = vec!["human".to_string(), "--seed".into(), seed];
+        for d in &o.scenario_dirs {
+            let d = absolute(d);
+            let d = d.to_str().ok_or_else(|| {
+                Error::Usage(format!("the scenario directory {} is not UTF-8", d.display()))
+            })?;
+            human_args.extend(["--scenario-dir".to_string(), d.to_string()]);
+        }
+        let human_args: Vec<&str> = human_args.iter().map(String::as_str).collect();
+        let human =
+            l.start("human", "plant-sim", &human_args, &[plant.endpoint.clone(), database.endpoint.clone()])?;
         let recorder = l.start(
             "teach-recorder",
             "teach-recorder",

@@ -28,6 +28,10 @@ pub struct HumanOptions {
     pub seed: u64,
     /// The scenario used when a request names none.
     pub scenario: PathBuf,
+    /// The only directories a request's `scenario` file may be in (a request names a path, and the
+    /// process must not read whatever file it is asked to). The default scenario's directory is always
+    /// allowed.
+    pub scenario_dirs: Vec<PathBuf>,
     /// How long to wait for the robot's info query on a guide.
     pub connect_timeout: Duration,
 }
@@ -37,6 +41,7 @@ impl Default for HumanOptions {
         Self {
             seed: 1,
             scenario: PathBuf::from("scenarios/default.toml"),
+            scenario_dirs: Vec::new(),
             connect_timeout: Duration::from_secs(10),
         }
     }
@@ -68,10 +73,44 @@ pub fn resolve_request(
                 .into(),
         ));
     };
-    let file = req.scenario.clone().unwrap_or_else(|| options.scenario.clone());
+    let file = match &req.scenario {
+        Some(f) => allowed_scenario(f, options).map_err(bad)?,
+        None => options.scenario.clone(),
+    };
     let scenario = Scenario::load(&file).map_err(|e| bad(e.0))?;
     let m = scenario.movement(name).map_err(|e| bad(e.0))?.clone();
     Ok((m, req.human.clone().unwrap_or(scenario.human), seed))
+}
+
+/// `file` if it is a `.toml` file inside one of the allowed scenario directories (symbolic links and `..`
+/// resolved first), else why not — without reading it.
+fn allowed_scenario(file: &std::path::Path, options: &HumanOptions) -> Result<PathBuf, String> {
+    let dirs: Vec<PathBuf> = options
+        .scenario_dirs
+        .iter()
+        .cloned()
+        .chain(options.scenario.parent().map(|p| {
+            if p.as_os_str().is_empty() {
+                ".".into()
+            } else {
+                p.to_path_buf()
+            }
+        }))
+        .filter_map(|d| std::fs::canonicalize(d).ok())
+        .collect();
+    let refused = || {
+        format!(
+            "scenario {}: scenario files are read only from {:?} (plant-sim human --scenario-dir), as .toml files",
+            file.display(),
+            dirs
+        )
+    };
+    let real = std::fs::canonicalize(file).map_err(|_| refused())?;
+    if real.extension().is_some_and(|e| e == "toml") && dirs.iter().any(|d| real.starts_with(d)) {
+        Ok(real)
+    } else {
+        Err(refused())
+    }
 }
 
 #[derive(Default)]
