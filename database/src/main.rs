@@ -53,6 +53,6 @@ async fn main() -> anyhow::Result<()> {
         auto_rebuild: !cli.no_auto_rebuild,
         rebuild_debounce: Duration::from_millis(cli.rebuild_debounce_ms),
     };
-    let ctrl_c = protocol::cli::ctrl_c();
-    node::serve(session, keys, options, ctrl_c).await
+    let stop = protocol::cli::stop_signal();
+    node::serve(session, keys, options, stop).await
 }

@@ -71,6 +71,6 @@ async fn run(args: RunArgs) -> anyhow::Result<()> {
         live_rate_hz: args.live_rate,
         ..NodeOptions::default()
     };
-    let ctrl_c = protocol::cli::ctrl_c();
-    node::serve(session, keys, options, ctrl_c).await
+    let stop = protocol::cli::stop_signal();
+    node::serve(session, keys, options, stop).await
 }

@@ -6,7 +6,7 @@ use std::time::Duration;
 use anyhow::Context;
 use clap::{Args, Parser};
 use monitor::{Rates, Sink};
-use protocol::cli::{ctrl_c, init_tracing, CommonArgs};
+use protocol::cli::{init_tracing, stop_signal, CommonArgs};
 
 /// Shows a reach deployment in Rerun: per joint the desired and actual positions, the commanded,
 /// external and feed-forward torques, the tracking error e(t) (eq. 20), and the arm in 3D from the
@@ -83,10 +83,10 @@ async fn main() -> anyhow::Result<()> {
     let stop = async move {
         match duration {
             Some(d) => tokio::select! {
-                () = ctrl_c() => {},
+                () = stop_signal() => {},
                 () = tokio::time::sleep(d) => tracing::info!("--duration reached: stopping"),
             },
-            None => ctrl_c().await,
+            None => stop_signal().await,
         }
     };
     let report = monitor::node::run(&session, &keys, &sink, rates, stop).await?;

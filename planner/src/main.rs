@@ -29,6 +29,6 @@ async fn main() -> anyhow::Result<()> {
     let Command::Run { zenoh } = Cli::parse().command;
     let keys = zenoh.keys()?;
     let session = protocol::session::open(&zenoh).await?;
-    let ctrl_c = protocol::cli::ctrl_c();
-    planner::node::serve(session, keys, ctrl_c).await
+    let stop = protocol::cli::stop_signal();
+    planner::node::serve(session, keys, stop).await
 }

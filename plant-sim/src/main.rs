@@ -136,8 +136,8 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                 low_latency_link: args.link.low_latency_link,
             };
             let session = protocol::session::open_control_link(&args.zenoh, args.link).await?;
-            let ctrl_c = protocol::cli::ctrl_c();
-            node::serve(session, keys, plant, options, ctrl_c).await?;
+            let stop = protocol::cli::stop_signal();
+            node::serve(session, keys, plant, options, stop).await?;
             Ok(())
         }
         Command::Config(args) => {
@@ -180,8 +180,8 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                     scenario_dirs: args.scenario_dirs,
                     connect_timeout: Duration::from_secs_f64(args.connect_timeout),
                 };
-                let ctrl_c = protocol::cli::ctrl_c();
-                plant_sim::human::node::serve(session, keys, options, ctrl_c).await
+                let stop = protocol::cli::stop_signal();
+                plant_sim::human::node::serve(session, keys, options, stop).await
             }
         },
     }

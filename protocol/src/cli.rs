@@ -96,10 +96,30 @@ impl CommonArgs {
     }
 }
 
-/// Resolves on Ctrl-C (SIGINT): every binary's shutdown signal for its node's `serve`.
-pub async fn ctrl_c() {
-    let _ = tokio::signal::ctrl_c().await;
-    tracing::info!("Ctrl-C: stopping");
+/// Resolves on Ctrl-C (SIGINT) or SIGTERM (what `kill`, systemd and container runtimes send): every
+/// binary's shutdown signal for its node's `serve`, so that a stage stops cleanly either way and `reach up`
+/// stops its stages instead of orphaning them.
+pub async fn stop_signal() {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{signal, SignalKind};
+        match signal(SignalKind::terminate()) {
+            Ok(mut term) => tokio::select! {
+                _ = tokio::signal::ctrl_c() => tracing::info!("Ctrl-C: stopping"),
+                _ = term.recv() => tracing::info!("SIGTERM: stopping"),
+            },
+            Err(e) => {
+                tracing::warn!("cannot watch SIGTERM ({e}); only Ctrl-C stops this process cleanly");
+                let _ = tokio::signal::ctrl_c().await;
+                tracing::info!("Ctrl-C: stopping");
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = tokio::signal::ctrl_c().await;
+        tracing::info!("Ctrl-C: stopping");
+    }
 }
 
 /// Logging for every binary: `RUST_LOG` filters (default `info`, zenoh itself at `warn`), to stderr.

@@ -225,7 +225,7 @@ async fn main() -> anyhow::Result<()> {
         Command::Up(args) => {
             let world = start(&args, None).await?;
             let attach = args.router.as_ref().unwrap_or(&args.listen);
-            eprintln!("every stage is up; attach on {attach} (Ctrl-C stops them)");
+            eprintln!("every stage is up; attach on {attach} (Ctrl-C or SIGTERM stops them)");
             for s in [
                 &world.plant,
                 &world.database,
@@ -237,7 +237,7 @@ async fn main() -> anyhow::Result<()> {
             ] {
                 eprintln!("  {:<15} {}", s.name, s.endpoint);
             }
-            protocol::cli::ctrl_c().await;
+            protocol::cli::stop_signal().await;
             world.shutdown();
             Ok(())
         }
@@ -258,10 +258,10 @@ async fn main() -> anyhow::Result<()> {
                     Some(d) => {
                         tokio::select! {
                             _ = tokio::time::sleep(std::time::Duration::from_secs_f64(d)) => {}
-                            _ = protocol::cli::ctrl_c() => {}
+                            _ = protocol::cli::stop_signal() => {}
                         }
                     }
-                    None => protocol::cli::ctrl_c().await,
+                    None => protocol::cli::stop_signal().await,
                 }
             };
             eprintln!("recording {} into {}", keys.everything(), out.display());
@@ -297,7 +297,7 @@ async fn main() -> anyhow::Result<()> {
             let router = reach::router::open(&zenoh).await?;
             let (zid, listen) = (router.session.zid(), router.listen.join(", "));
             eprintln!("zenoh router {zid} listening on {listen} (Ctrl-C stops it)");
-            protocol::cli::ctrl_c().await;
+            protocol::cli::stop_signal().await;
             router.session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
             Ok(())
         }

@@ -83,8 +83,8 @@ async fn main() -> anyhow::Result<()> {
                 connect_timeout: Duration::from_secs_f64(args.connect_timeout),
                 ..RecorderOptions::default()
             };
-            let ctrl_c = protocol::cli::ctrl_c();
-            node::serve(session, keys, options, ctrl_c).await
+            let stop = protocol::cli::stop_signal();
+            node::serve(session, keys, options, stop).await
         }
         Command::Import(args) => {
             let keys = args.zenoh.keys()?;

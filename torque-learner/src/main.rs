@@ -79,7 +79,7 @@ async fn main() -> anyhow::Result<()> {
         Command::Run(args) => {
             let keys = args.zenoh.keys()?;
             let session = protocol::session::open(&args.zenoh).await?;
-            torque_learner::node::serve(session, keys, protocol::cli::ctrl_c()).await
+            torque_learner::node::serve(session, keys, protocol::cli::stop_signal()).await
         }
         Command::Learn(args) => learn(args).await,
     }
