@@ -81,9 +81,14 @@ fn csv_imports_are_resampled_checked_and_fitted() {
 }
 
 fn write_joint_states(path: &Path, topics: &[&str]) {
+    write_joint_states_at(path, topics, 0.002);
+}
+
+/// [`movement`] at `dt` as JointState messages on each of `topics`.
+fn write_joint_states_at(path: &Path, topics: &[&str], dt: f64) {
     let mut w = McapWriter::create(path).unwrap();
     let chans: Vec<_> = topics.iter().map(|t| w.add_cdr_channel::<JointState>(t).unwrap()).collect();
-    for (t, q) in movement(0.002) {
+    for (t, q) in movement(dt) {
         let m = JointState {
             stamp_sec: t.floor() as i32,
             stamp_nanosec: ((t - t.floor()) * 1e9).round() as u32,
@@ -163,21 +168,7 @@ fn mcap_imports_read_joint_state_channels_and_refuse_broken_files() {
 fn no_flipped_byte_of_an_mcap_panics_the_import() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("small.mcap");
-    let mut w = McapWriter::create(&path).unwrap();
-    let c = w.add_cdr_channel::<JointState>("/joint_states").unwrap();
-    for (k, (t, q)) in movement(0.1).into_iter().enumerate() {
-        let m = JointState {
-            stamp_sec: t.floor() as i32,
-            stamp_nanosec: ((t - t.floor()) * 1e9).round() as u32,
-            frame_id: String::new(),
-            name: vec!["a1".into(), "a2".into()],
-            position: q.to_vec(),
-            velocity: vec![],
-            effort: vec![],
-        };
-        w.write_cdr(c, &m, k as u64, k as u64).unwrap();
-    }
-    w.finish().unwrap();
+    write_joint_states_at(&path, &["/joint_states"], 0.1);
     let good = std::fs::read(&path).unwrap();
     teach_recorder::import::read_mcap(&path, None).expect("the intact recording reads");
     let flipped = dir.path().join("flipped.mcap");

@@ -9,14 +9,14 @@
 //! [`Target`]: protocol::msg::learner::Target
 
 use std::collections::VecDeque;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use primitives::{Dmp, KAPPA_TOLERANCE};
 use protocol::msg::executor::{RunOptions, RunSamples};
 use protocol::msg::learner::KEPT_RUNS;
 
 /// One completed C_high run and what it was run for.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 pub struct KeptRun {
     pub cmp: String,
     pub kinematic: Dmp,
@@ -39,16 +39,16 @@ impl KeptRun {
     }
 }
 
-/// The newest [`KEPT_RUNS`] C_high runs.
+/// The newest [`KEPT_RUNS`] C_high runs, shared (a run's samples are megabytes: never copied).
 #[derive(Debug, Default)]
 pub struct KeptRuns {
-    runs: Mutex<VecDeque<KeptRun>>,
+    runs: Mutex<VecDeque<Arc<KeptRun>>>,
 }
 
 impl KeptRuns {
     /// Keeps `run`, replacing an older one made for the same request and dropping the oldest beyond the
     /// bound.
-    pub fn keep(&self, run: KeptRun) {
+    pub fn keep(&self, run: Arc<KeptRun>) {
         let mut runs = self.runs.lock().unwrap_or_else(|p| p.into_inner());
         runs.retain(|r| !r.is_for(&run.cmp, &run.kinematic, run.kappa, &run.options));
         runs.push_back(run);
@@ -58,7 +58,7 @@ impl KeptRuns {
     }
 
     /// The kept run of `cmp` (with this kinematic DMP) at κ under `options`.
-    pub fn find(&self, cmp: &str, kinematic: &Dmp, kappa: f64, options: &RunOptions) -> Option<KeptRun> {
+    pub fn find(&self, cmp: &str, kinematic: &Dmp, kappa: f64, options: &RunOptions) -> Option<Arc<KeptRun>> {
         let runs = self.runs.lock().unwrap_or_else(|p| p.into_inner());
         runs.iter().rev().find(|r| r.is_for(cmp, kinematic, kappa, options)).cloned()
     }
@@ -83,8 +83,8 @@ mod tests {
         Dmp::fit(&times, &q, &DmpConfig::default(), Regression::default()).unwrap().0
     }
 
-    fn run(cmp: &str, kinematic: &Dmp, kappa: f64, job: u64) -> KeptRun {
-        KeptRun {
+    fn run(cmp: &str, kinematic: &Dmp, kappa: f64, job: u64) -> Arc<KeptRun> {
+        Arc::new(KeptRun {
             cmp: cmp.into(),
             kinematic: kinematic.clone(),
             kappa,
@@ -93,7 +93,7 @@ mod tests {
             run_id: Some(job as i64),
             high_sum_mean: 1.0,
             samples: RunSamples::default(),
-        }
+        })
     }
 
     #[test]

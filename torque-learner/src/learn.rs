@@ -122,7 +122,7 @@ pub async fn learn(
                 ))
             })?
         } else {
-            let run = high_gain_run(executor, req, &kinematic, kappa, cancelled).await?;
+            let run = std::sync::Arc::new(high_gain_run(executor, req, &kinematic, kappa, cancelled).await?);
             kept.keep(run.clone());
             run
         };
