@@ -22,6 +22,7 @@ use crate::dmp::{Dmp, DmpConfig, InitialVelocity};
 use crate::error::{positive, Result};
 use crate::integrate::Integrator;
 use crate::phase::Phase;
+use crate::regression::output_error::{self, Unweighted};
 use crate::regression::{fit_weights, Design, Regression};
 use crate::samples::{to_columns, validate_times, Samples};
 
@@ -150,22 +151,40 @@ fn fit_columns(
         InitialVelocity::Zero => vec![0.0; dof],
     };
 
-    // Targets of eq. 8 in the form consistent with eqs. 3-4: f = τ² ÿ + α_z τ ẏ − α_z β_z (g − y).
-    // (Collected column by column into uninitialised capacity: no zeroing pass over the 7 × 1000 entries.)
-    let mut targets = Vec::with_capacity(dof * n);
-    for (j, &g) in goal.iter().enumerate() {
-        let r = j * n..(j + 1) * n;
-        let (y, yd, ydd) = (&y[r.clone()], &yd[r.clone()], &ydd[r]);
-        targets.extend(
-            y.iter()
-                .zip(yd)
-                .zip(ydd)
-                .map(|((y, yd), ydd)| tau * tau * ydd + az * tau * yd - az * bz * (g - y)),
-        );
-    }
-    let phases = phase.at_times(times, tau, 1.0);
-    let design = Design::new(&basis, &phases);
-    let weights = fit_weights(&basis, &design, &targets, dof, method)?;
+    let weights = match method {
+        Regression::OutputError { lambda } => {
+            let unweighted = Unweighted {
+                alpha_z: az,
+                beta_z: bz,
+                phase,
+                basis: &basis,
+                duration,
+                start: &start,
+                start_velocity: &start_velocity,
+                goal: &goal,
+            };
+            output_error::fit(&unweighted, times, y, report_step(az, bz, duration), lambda)?
+        }
+        _ => {
+            // Targets of eq. 8 in the form consistent with eqs. 3-4: f = τ² ÿ + α_z τ ẏ − α_z β_z (g − y).
+            // (Collected column by column into uninitialised capacity: no zeroing pass over the 7 × 1000
+            // entries.)
+            let mut targets = Vec::with_capacity(dof * n);
+            for (j, &g) in goal.iter().enumerate() {
+                let r = j * n..(j + 1) * n;
+                let (y, yd, ydd) = (&y[r.clone()], &yd[r.clone()], &ydd[r]);
+                targets.extend(
+                    y.iter()
+                        .zip(yd)
+                        .zip(ydd)
+                        .map(|((y, yd), ydd)| tau * tau * ydd + az * tau * yd - az * bz * (g - y)),
+                );
+            }
+            let phases = phase.at_times(times, tau, 1.0);
+            let design = Design::new(&basis, &phases);
+            fit_weights(&basis, &design, &targets, dof, method)?
+        }
+    };
     let dmp = Dmp::from_parts(az, bz, phase, basis, duration, start, start_velocity, goal, weights);
 
     let (rmse, max_error) = reproduction_error(&dmp, times, y)?;
@@ -173,11 +192,16 @@ fn fit_columns(
     Ok((dmp, report))
 }
 
+/// The report's largest RK4 step, `RK4_OMEGA_STEP / ω` with `ω = √(α_z β_z) / τ_dmp`.
+fn report_step(alpha_z: f64, beta_z: f64, duration: f64) -> f64 {
+    RK4_OMEGA_STEP * duration / (alpha_z * beta_z).sqrt()
+}
+
 /// RMSE and max error per DoF of [`Dmp::rollout_at_times`] at the data's (relative) time stamps, RK4 steps
 /// of at most `RK4_OMEGA_STEP / ω`, against the data `y[j * n + k]`.
 fn reproduction_error(dmp: &Dmp, times: &[f64], y: &[f64]) -> Result<(Vec<f64>, Vec<f64>)> {
     let (n, dof) = (times.len(), dmp.dof());
-    let max_step = RK4_OMEGA_STEP * dmp.duration() / (dmp.alpha_z() * dmp.beta_z()).sqrt();
+    let max_step = report_step(dmp.alpha_z(), dmp.beta_z(), dmp.duration());
     let rollout = dmp.rollout_at_times(1.0, times, max_step, Integrator::Rk4)?;
     // Both column-major: DoF j at sample k is entry j * n + k.
     let positions = rollout.positions.as_slice();

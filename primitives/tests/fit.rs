@@ -136,3 +136,50 @@ fn custom_constants() {
     // Measured 4.9e-6 rad with 30 basis functions over 1 s.
     assert!(report.worst_rmse() < 1e-4, "{:e}", report.worst_rmse());
 }
+
+/// Measured torques (the stages' fixture at κ = 1 plus white noise of σ = 0.05 N·m at 1 kHz, the LWR's
+/// torque sensors as the plant models them): the noise adds less than one σ to the output-error fit's worst
+/// deviation from the noise-free signal (measured 0.116 N·m, 0.081 fitted on the noise-free signal), while
+/// the equation-error fit, whose targets are the signal's second difference, swings at the start (measured
+/// 8.2 N·m). On the noise-free signal the output-error fit is the closer one too (0.081 against 0.45 N·m:
+/// the fixture's torque is not at rest at the start, which a start at rest leaves to the weights).
+#[test]
+fn output_error_fits_noisy_torques_without_the_start_swing() {
+    let (times, clean) = common::recorded_torques(1.0);
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        ((state >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    };
+    let noisy: Vec<Vec<f64>> = clean
+        .iter()
+        .map(|row| {
+            row.iter()
+                .map(|x| {
+                    let (a, b) = (uniform(), uniform());
+                    x + 0.05 * (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
+                })
+                .collect()
+        })
+        .collect();
+    let config = DmpConfig { initial_velocity: primitives::InitialVelocity::Zero, ..DmpConfig::default() };
+    let deviation = |data: &Vec<Vec<f64>>, method| {
+        let (dmp, _) = Dmp::fit(&times, data, &config, method).unwrap();
+        let r = dmp.rollout_at_times(1.0, &times, 1e-3, Integrator::Rk4).unwrap();
+        let mut worst = 0.0f64;
+        for k in 0..times.len() {
+            for j in 0..clean[k].len() {
+                worst = worst.max((r.positions[(k, j)] - clean[k][j]).abs());
+            }
+        }
+        worst
+    };
+    let oe = Regression::OutputError { lambda: primitives::DEFAULT_OUTPUT_ERROR_LAMBDA };
+    let (oe_noisy, ridge_noisy) = (deviation(&noisy, oe), deviation(&noisy, Regression::default()));
+    let (oe_clean, ridge_clean) = (deviation(&clean, oe), deviation(&clean, Regression::default()));
+    assert!(oe_noisy <= oe_clean + 0.05, "output error: {oe_noisy} on noisy, {oe_clean} on clean torques");
+    assert!(ridge_noisy > 10.0 * oe_noisy, "equation error on noisy torques: {ridge_noisy}");
+    assert!(oe_clean <= ridge_clean, "clean: output error {oe_clean}, ridge {ridge_clean}");
+}

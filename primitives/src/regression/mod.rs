@@ -11,22 +11,34 @@
 //!   `ΦᵀΦ` is the same for every degree of freedom, so it is built and Cholesky-factored once and solved for
 //!   all DoF together. Much more accurate for the same number of basis functions.
 //!
-//! Both work on the sparse design by columns (`Design`: each function's run of samples within the
+//! * [`Regression::OutputError`] — the weights whose rollout is closest to the samples themselves
+//!   ([`output_error`]): no derivative of the data, the maximum-likelihood weights under white measurement
+//!   noise. For measured signals (the robot's joint torques), where the targets' second difference turns
+//!   the sensors' noise into swings at the ends of the fit.
+//!
+//! The first two work on the sparse design by columns (`Design`: each function's run of samples within the
 //! cutoff band of [`crate::basis`]), so the cost grows with samples × (active functions)², not
 //! samples × N².
 
 pub mod lwr;
+pub(crate) mod output_error;
 pub mod ridge;
 
 use serde::{Deserialize, Serialize};
 
 use crate::basis::Basis;
-use crate::error::Result;
+use crate::error::{PrimitivesError, Result};
 
 /// Default ridge regularisation `λ` (on the Gram matrix `ΦᵀΦ`, whose diagonal is of the order of the
 /// number of samples per basis function times `x²`, i.e. 0.1–20 for typical demonstrations): small enough
 /// not to bias a fit measurably, large enough to keep the normal equations well conditioned.
 pub const DEFAULT_RIDGE_LAMBDA: f64 = 1e-8;
+
+/// Default output-error regularisation, relative to the mean diagonal of `GᵀG` ([`output_error`]): the
+/// functions the data determines have diagonals within ~10x of the mean, so they move by < 1e−5 of their
+/// value; the ones centred at or past the last sample (diagonals ~1e−6 of the mean and below) are pulled to
+/// zero instead of absorbing the noise of the last samples.
+pub const DEFAULT_OUTPUT_ERROR_LAMBDA: f64 = 1e-6;
 
 /// How the forcing-term weights are learned from the targets of eq. 8.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -36,6 +48,9 @@ pub enum Regression {
     Ridge { lambda: f64 },
     /// The paper's locally weighted regression (one weighted least-squares problem per basis function).
     Lwr,
+    /// Output-error least squares: the weights whose RK4 rollout is closest to the samples, with
+    /// regularisation `lambda ≥ 0` relative to the mean diagonal of the normal equations ([`output_error`]).
+    OutputError { lambda: f64 },
 }
 
 impl Default for Regression {
@@ -218,6 +233,12 @@ pub(crate) fn fit_weights(
     match method {
         Regression::Ridge { lambda } => ridge::fit(basis.len(), design, targets, dof, lambda),
         Regression::Lwr => Ok(lwr::fit(basis.len(), design, targets, dof)),
+        // Fitted on the samples themselves, not on targets (`crate::fit`).
+        Regression::OutputError { lambda } => Err(PrimitivesError::InvalidParameter {
+            name: "regression",
+            value: lambda,
+            expected: "an equation-error method (ridge or lwr) for targets",
+        }),
     }
 }
 
