@@ -1,17 +1,22 @@
 //! From a raw recording to a demonstration: trim, check, write MCAP, fit the kinematic DMP, and the records
 //! the database stores.
 //!
-//! - **Trimming**: the leading and trailing rest is dropped, rest meaning every joint's |q̇| below
-//!   [`REST_VELOCITY_THRESHOLD`] (0.01 rad/s: far below a reaching movement's ≈ 0.5-1 rad/s, above the
-//!   plant's creep at rest); [`TRIM_MARGIN`] (50 ms) of rest is kept on each side so the DMP sees the
-//!   movement start and end at rest.
+//! - **Trimming**: the leading and trailing rest is dropped, rest meaning every joint within
+//!   [`REST_TOLERANCE`] of where the recording starts (ends). It is a test on positions because positions
+//!   are what every robot measures: a real LWR reports no velocity (FRI sends positions; the bridge's
+//!   velocity is a finite difference of 0.01° counts, one count per 1 ms cycle reading 0.17 rad/s), so a
+//!   velocity threshold would trim where a stray count falls. 1e-3 rad (≈ 0.06°, ≈ 0.8 mm at the flange)
+//!   is six counts of the LWR's position sensors and above the tremor of a hand holding the arm still
+//!   (≈ 0.1 mm), far below a reach's 0.3-1.5 rad. A person's reach leaves that tolerance 50-60 ms after it
+//!   begins (a minimum-jerk 0.5 rad in 1 s: 60 ms), so [`TRIM_MARGIN`] (0.1 s) kept before the first and
+//!   after the last state outside it gives the DMP ≈ 40-50 ms of rest at each end.
 //! - **Checks**: gaps in the state sequence numbers are a *warning* while the recording lost at most
 //!   [`MAX_LOST_FRACTION`] (1 %) of its states and no gap exceeds [`MAX_GAP_PERIODS`] (10 periods): the
 //!   samples keep their true times, so the DMP fit interpolates across them. More is an *error*: the stream
 //!   was congested or the robot stalled and the recording does not show the movement. Limit flags (position
 //!   limit, velocity clamp, torque saturation) are *reported* per joint as warnings (the movement is still
-//!   what the arm did, but the learner should know). A trimmed recording shorter than [`MIN_DURATION`]
-//!   (0.2 s) or without motion is an *error*.
+//!   what the arm did, but the learner should know). A movement shorter than [`MIN_DURATION`] (0.2 s
+//!   outside the rest tolerance) or none at all is an *error*.
 //! - **Loses no data**: the raw recording (every state received, untrimmed) is written to MCAP before any
 //!   check can refuse it; the error then names the file.
 
@@ -26,10 +31,10 @@ use protocol::recording::McapWriter;
 
 use crate::error::TeachError;
 
-/// Rest threshold of trimming [rad/s], every joint.
-pub const REST_VELOCITY_THRESHOLD: f64 = 0.01;
-/// Rest kept before and after the movement [s].
-pub const TRIM_MARGIN: f64 = 0.05;
+/// Rest tolerance of trimming [rad], every joint (see the module doc).
+pub const REST_TOLERANCE: f64 = 1e-3;
+/// Kept before the first and after the last state outside the rest tolerance [s].
+pub const TRIM_MARGIN: f64 = 0.1;
 /// Shortest demonstration after trimming [s].
 pub const MIN_DURATION: f64 = 0.2;
 /// Largest fraction of lost states (sequence gaps) that is only a warning.
@@ -95,21 +100,33 @@ pub fn check_name(name: &str) -> Result<(), TeachError> {
     }
 }
 
-/// The kept range `[first, last]` of `states`: from [`TRIM_MARGIN`] before the first sample where some
-/// joint moves at ≥ `threshold` to [`TRIM_MARGIN`] after the last one. `None` if the arm never moved.
-pub fn trim_range(states: &[RobotState], threshold: f64, margin: f64) -> Option<(usize, usize)> {
-    let moving = |s: &RobotState| s.qd.iter().any(|v| v.abs() >= threshold);
-    let first = states.iter().position(moving)?;
-    let last = states.iter().rposition(moving)?;
+/// What trimming keeps of a recording.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Trim {
+    /// The kept states, `first..=last`.
+    pub first: usize,
+    pub last: usize,
+    /// How long the arm was outside the rest tolerance [s] (the kept span less its margins).
+    pub moving: f64,
+}
+
+/// The kept range of `states`: from `margin` before the first state where some joint is more than
+/// `tolerance` from the first state's position to `margin` after the last state where some joint is more
+/// than `tolerance` from the last state's. `None` if the arm never left the tolerance.
+pub fn trim_range(states: &[RobotState], tolerance: f64, margin: f64) -> Option<Trim> {
+    let away = |s: &RobotState, rest: &[f64]| s.q.iter().zip(rest).any(|(q, r)| (q - r).abs() > tolerance);
+    let (start, end) = (&states.first()?.q, &states.last()?.q);
+    let first = states.iter().position(|s| away(s, start))?;
+    let last = states.iter().rposition(|s| away(s, end))?;
     let mut a = first;
     while a > 0 && states[first].time - states[a - 1].time <= margin + 1e-9 {
         a -= 1;
     }
-    let mut b = last;
+    let mut b = last.max(first);
     while b + 1 < states.len() && states[b + 1].time - states[last].time <= margin + 1e-9 {
         b += 1;
     }
-    Some((a, b))
+    Some(Trim { first: a, last: b, moving: (states[last].time - states[first].time).max(0.0) })
 }
 
 /// Sequence gaps and limit flags of `states`.
@@ -166,7 +183,7 @@ fn stats_json_schema() -> serde_json::Value {
             "duration": {"type": "number", "description": "s, after trimming"},
             "start_time": {"type": "number"}, "end_time": {"type": "number"},
             "start_seq": {"type": "integer"}, "end_seq": {"type": "integer"},
-            "rest_velocity_threshold": {"type": "number"}, "trim_margin": {"type": "number"},
+            "rest_tolerance": {"type": "number", "description": "rad"}, "trim_margin": {"type": "number"},
             "fit": {"type": "object"}, "checks": {"type": "object"}, "source": {"type": ["object", "null"]},
             "warnings": {"type": "array", "items": {"type": "string"}},
             "status": {"type": "string", "enum": ["accepted", "rejected"]},
@@ -193,7 +210,7 @@ pub fn finalize(
         recording: rel,
         dof: raw.states.first().map_or(0, RobotState::dof),
         raw_samples: raw.states.len(),
-        rest_velocity_threshold: REST_VELOCITY_THRESHOLD,
+        rest_tolerance: REST_TOLERANCE,
         trim_margin: TRIM_MARGIN,
         warnings: raw.warnings.clone(),
         ..DemonstrationStats::default()
@@ -253,9 +270,9 @@ fn evaluate(
             h.joint, h.position, h.velocity, h.torque
         ));
     }
-    let Some((a, b)) = trim_range(states, REST_VELOCITY_THRESHOLD, TRIM_MARGIN) else {
+    let Some(Trim { first: a, last: b, moving }) = trim_range(states, REST_TOLERANCE, TRIM_MARGIN) else {
         return Err(TeachError::InvalidRecording(format!(
-            "the arm never moved faster than {REST_VELOCITY_THRESHOLD} rad/s in {} states; nothing to keep",
+            "no joint moved more than {REST_TOLERANCE} rad from where it started in {} states; nothing to keep",
             states.len()
         )));
     };
@@ -266,10 +283,9 @@ fn evaluate(
     stats.start_seq = kept[0].seq;
     stats.end_seq = kept[kept.len() - 1].seq;
     stats.duration = stats.end_time - stats.start_time;
-    if stats.duration < MIN_DURATION {
+    if moving < MIN_DURATION {
         return Err(TeachError::InvalidRecording(format!(
-            "the movement lasts {:.3} s after trimming the rest (|q̇| < {REST_VELOCITY_THRESHOLD} rad/s); a demonstration needs at least {MIN_DURATION} s",
-            stats.duration
+            "the arm moved for {moving:.3} s (outside {REST_TOLERANCE} rad of where it starts and ends); a demonstration needs at least {MIN_DURATION} s of movement"
         )));
     }
     let times: Vec<f64> = kept.iter().map(|s| s.time - stats.start_time).collect();
@@ -359,13 +375,15 @@ mod tests {
     #[test]
     fn trimming_drops_the_rest_but_keeps_the_margin() {
         let states = synthetic(0.5);
-        let (a, b) = trim_range(&states, REST_VELOCITY_THRESHOLD, TRIM_MARGIN).unwrap();
-        // |q̇| reaches 0.01 rad/s at s ≈ 0.027 (0.5·30 s² = 0.01): 27 ms after the move starts.
+        let Trim { first: a, last: b, moving } = trim_range(&states, REST_TOLERANCE, TRIM_MARGIN).unwrap();
+        assert!((moving - (1.0 - 2.0 * 0.0603)).abs() < 0.002, "{moving}");
+        // q leaves 1e-3 rad at s ≈ 0.0603 (0.5·(10 s³ − 15 s⁴ + 6 s⁵) = 1e-3): 60.3 ms after the move starts, and enters it
+        // 60.3 ms before it ends.
         let t0 = states[a].time;
         let t1 = states[b].time;
-        assert!((t0 - (0.5 + 0.027 - 0.05)).abs() < 0.003, "{t0}");
-        assert!((t1 - (1.5 - 0.027 + 0.05)).abs() < 0.003, "{t1}");
-        assert!(trim_range(&synthetic(0.5)[..400], REST_VELOCITY_THRESHOLD, TRIM_MARGIN).is_none());
+        assert!((t0 - (0.5 + 0.0603 - 0.1)).abs() < 0.002, "{t0}");
+        assert!((t1 - (1.5 - 0.0603 + 0.1)).abs() < 0.002, "{t1}");
+        assert!(trim_range(&synthetic(0.5)[..400], REST_TOLERANCE, TRIM_MARGIN).is_none());
     }
 
     #[test]
@@ -388,12 +406,10 @@ mod tests {
     #[test]
     fn short_gappy_and_still_recordings_are_refused_but_written() {
         let dir = tempfile::tempdir().unwrap();
-        // Too short: a 0.1 s twitch.
+        // Too short: a 0.05 s twitch of 0.01 rad.
         let mut states = synthetic(0.3);
         for s in &mut states {
-            if s.time > 0.35 {
-                s.qd = vec![0.0, 0.0];
-            }
+            s.q[0] = 0.01 * ((s.time - 0.3) / 0.05).clamp(0.0, 1.0);
         }
         let e = finalize("short", &raw(states), dir.path(), false).unwrap_err();
         assert_eq!(e.kind(), "invalid_recording");
@@ -411,7 +427,7 @@ mod tests {
         assert!(f.stats.warnings[0].contains("3 state(s) lost"), "{:?}", f.stats.warnings);
         // No motion.
         let e = finalize("still", &raw(synthetic(0.3)[..200].to_vec()), dir.path(), false).unwrap_err();
-        assert!(e.to_string().contains("never moved"), "{e}");
+        assert!(e.to_string().contains("no joint moved"), "{e}");
         // Limits are reported.
         let mut states = synthetic(0.3);
         states[800].limit_flags[1] = limit_flag::POSITION | limit_flag::TORQUE;

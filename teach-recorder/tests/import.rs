@@ -66,7 +66,7 @@ fn csv_imports_are_resampled_checked_and_fitted() {
         ("time,q1\n0,0.1\n0.1,x\n", "column 2 is \"x\""),
         ("time,q1\n0,0.1\n0.1,0.2,0.3\n", "3 columns, expected 2"),
         ("time,q1\n0.2,0.1\n0.1,0.2\n", "times must increase strictly"),
-        ("time,q1\n0,0.1\n0.5,0.1\n1.0,0.1\n", "never moved"),
+        ("time,q1\n0,0.1\n0.5,0.1\n1.0,0.1\n", "no joint moved"),
     ];
     for (i, (text, expect)) in cases.iter().enumerate() {
         let f = dir.path().join(format!("bad-{i}.csv"));

@@ -114,8 +114,8 @@ pub struct DemonstrationStats {
     pub end_time: f64,
     pub start_seq: u64,
     pub end_seq: u64,
-    /// Trimming threshold [rad/s] and margin [s] used.
-    pub rest_velocity_threshold: f64,
+    /// Trimming's rest tolerance [rad] and margin [s] used.
+    pub rest_tolerance: f64,
     pub trim_margin: f64,
     pub fit: FitSummary,
     pub checks: Checks,
