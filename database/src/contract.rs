@@ -10,6 +10,7 @@ pub fn build_parameters(p: &wire::BuildParameters) -> motion_db::BuildParameters
     motion_db::BuildParameters {
         sampling_interval_s: p.sampling_interval_s,
         split_threshold: p.split_threshold,
+        velocity_scale_s: p.velocity_scale_s,
         max_kmeans_iterations: p.max_kmeans_iterations,
         max_levels: p.max_levels,
     }
@@ -20,6 +21,7 @@ pub fn wire_parameters(p: &motion_db::BuildParameters) -> wire::BuildParameters 
     wire::BuildParameters {
         sampling_interval_s: p.sampling_interval_s,
         split_threshold: p.split_threshold,
+        velocity_scale_s: p.velocity_scale_s,
         max_kmeans_iterations: p.max_kmeans_iterations,
         max_levels: p.max_levels,
     }

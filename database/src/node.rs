@@ -481,7 +481,7 @@ fn node_reply(db: &MotionDatabase, level: usize, index: usize) -> Result<api::No
         id: n.id().0,
         samples: n.sample_count(),
         mean_distance: n.mean_distance(),
-        state: n.representative().to_vec(),
+        state: n.representative(),
         representative: contract::representative_name(n.representative_kind()).into(),
         demonstrations: n.demonstrations().iter().map(|&d| names[d as usize].name.clone()).collect(),
         mean_torque: (0..db.time_scales().len()).map(|k| n.mean_torque_at(k).to_vec()).collect(),

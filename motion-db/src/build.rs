@@ -16,11 +16,26 @@ use crate::error::{Error, Result};
 pub struct BuildParameters {
     /// Δ, seconds between consecutive state samples at κ = 1; a sample lasts κ·Δ at time scale κ.
     pub sampling_interval_s: f64,
-    /// A node stops splitting when its d_k (eq. 17, mean Euclidean distance to its centroid in the mixed
-    /// rad / rad·s⁻¹ state space) is below this. Default 0.05: a deepest-level node then spans roughly
-    /// 4·d_k ≈ 0.2 of state-space arc length (≈ 20 nodes along a 1 rad, 1 s reach), and demonstrations
-    /// passing within a few hundredths of each other share nodes, which is what connects them.
+    /// A node stops splitting when its d_k (eq. 17, mean Euclidean distance to its centroid in the
+    /// clustering state, see `velocity_scale_s`) is below this. Default 0.05: a deepest-level node then
+    /// spans roughly 4·d_k ≈ 0.2 of state-space arc length, and demonstrations passing within a few
+    /// hundredths of each other share nodes, which is what connects them.
     pub split_threshold: f64,
+    /// s, the weight of the velocities in the clustering state: every distance of the tree (k-means, d_k,
+    /// the nearest node) is taken on `[q1, s q̇1, …, qd, s q̇d]`, so a velocity difference Δq̇ counts as the
+    /// position difference Δq̇·s it makes in s seconds. Eq. 16 as printed is s = 1 s.
+    ///
+    /// The velocities are in the state to keep apart the same positions passed in different directions,
+    /// not to keep apart movements that cross. Measured on the default scenario's two demonstrations where
+    /// their positions come closest (0.014 rad apart, at 0.86-0.91 rad/s): their velocities differ by 0.28
+    /// rad/s, so with s = 1 s they are 0.28 apart, 5.6x the split threshold; they never share a
+    /// deepest-level node and the planner finds no path between them. The same stretch passed the other way
+    /// differs by ≈ 1.8 rad/s. Between the two, s must be below 0.05 / 0.28 ≈ 0.18 s for that crossing to
+    /// share nodes, and above 0.05 / 1.8 ≈ 0.03 s for opposite passes to stay apart. Default 0.125 s
+    /// (2⁻³ s, so that scaling and unscaling a velocity is exact): crossing 0.037, opposite passes 0.22,
+    /// and half the time a deepest-level node spans at a reach's 0.5-1 rad/s (0.2 rad in 0.2-0.4 s): the
+    /// drift Δq̇·s of two movements within one node. `docs/protocol.md` (the motion database) has the figures.
+    pub velocity_scale_s: f64,
     /// Cap on Lloyd iterations per 2-means split (the last assignment is kept when it is reached; the
     /// build statistics count such splits). Default 100; typical splits converge in 5-30.
     pub max_kmeans_iterations: u32,
@@ -34,6 +49,7 @@ impl Default for BuildParameters {
         BuildParameters {
             sampling_interval_s: 0.01,
             split_threshold: 0.05,
+            velocity_scale_s: 0.125,
             max_kmeans_iterations: 100,
             max_levels: 64,
         }
@@ -55,6 +71,13 @@ impl BuildParameters {
                 name: "split_threshold",
                 value: self.split_threshold.to_string(),
                 expected: "a distance in [0, 100] (e.g. 0.05)",
+            });
+        }
+        if !(1e-3..=10.0).contains(&self.velocity_scale_s) {
+            return Err(Error::InvalidParameter {
+                name: "velocity_scale_s",
+                value: self.velocity_scale_s.to_string(),
+                expected: "a time in [0.001, 10] s (e.g. 0.125; 1 is eq. 16 as printed)",
             });
         }
         if !(1..=10_000).contains(&self.max_kmeans_iterations) {
@@ -121,6 +144,9 @@ pub(crate) fn build(
             expected: "fewer than 2^32 − 1 samples",
         });
     }
+    // The tree lives in the clustering state (velocities weighted by s); `Node` gives states back in rad
+    // and rad/s.
+    let library = &library.with_velocity_scale(parameters.velocity_scale_s);
     let dim = library.state_dimension();
     let delta = parameters.sampling_interval_s;
     let samples = SampleIndex::new(library);

@@ -4,10 +4,11 @@
 //! length + UTF-8):
 //! ```text
 //! b"REACHMDB"  u32 format_version (= FORMAT_VERSION)
-//! parameters   f64 sampling_interval_s, f64 split_threshold, u32 max_kmeans_iterations, u32 max_levels
+//! parameters   f64 sampling_interval_s, f64 split_threshold, u32 max_kmeans_iterations, u32 max_levels,
+//!              f64 velocity_scale_s
 //! u64 dof      vec<f64> time_scales
 //! u64 count    count × (str name, u64 samples)            -- demonstrations
-//! tree         u64 node_count, then the BinaryTree arrays in declaration order (vec<u32|u8|f64>)
+//! tree         u64 node_count, then the BinaryTree arrays (clustering state: velocities × velocity_scale_s) in declaration order (vec<u32|u8|f64>)
 //! u64 levels   levels × (u32 level, 9 × vec<u32>)         -- TransitionGraph arrays in declaration order
 //! u64 fnv1a64 of every preceding byte
 //! ```
@@ -21,7 +22,8 @@ use super::{BuildParameters, DemonstrationInfo, MotionDatabase};
 use crate::error::{Error, Result};
 
 /// Version of the binary layout written by [`MotionDatabase::to_bytes`].
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 2 added `velocity_scale_s`; a version-1 database must be rebuilt.
+pub const FORMAT_VERSION: u32 = 2;
 const MAGIC: &[u8; 8] = b"REACHMDB";
 
 pub(crate) fn fnv1a64(bytes: &[u8]) -> u64 {
@@ -135,6 +137,7 @@ impl MotionDatabase {
         w.f64(p.split_threshold);
         w.u32(p.max_kmeans_iterations);
         w.u32(p.max_levels);
+        w.f64(p.velocity_scale_s);
         w.u64(self.dof as u64);
         w.f64s(&self.time_scales);
         w.u64(self.demonstrations.len() as u64);
@@ -210,6 +213,7 @@ impl MotionDatabase {
             split_threshold: r.f64("split_threshold")?,
             max_kmeans_iterations: r.u32("max_kmeans_iterations")?,
             max_levels: r.u32("max_levels")?,
+            velocity_scale_s: r.f64("velocity_scale_s")?,
         };
         let dof = r.u64("dof")?;
         // A database holds at least one state of 2·dof f64 (the root's mean): a dof the bytes cannot hold is
@@ -403,8 +407,8 @@ mod tests {
         }
         .library();
         let bytes = MotionDatabase::build(&library, &crate::BuildParameters::default()).unwrap().to_bytes();
-        // dof follows the magic, the version and the parameters (f64, f64, u32, u32).
-        let at = MAGIC.len() + 4 + 8 + 8 + 4 + 4;
+        // dof follows the magic, the version and the parameters (f64, f64, u32, u32, f64).
+        let at = MAGIC.len() + 4 + 8 + 8 + 4 + 4 + 8;
         assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 2);
         for dof in [0, 1 << 63, bytes.len() as u64] {
             let mut b = bytes.clone();

@@ -222,6 +222,19 @@ impl MotionDatabase {
         }
     }
 
+    /// `state` (rad, rad/s as eq. 16) in the clustering state: every velocity times
+    /// [`BuildParameters::velocity_scale_s`].
+    pub fn clustering_state(&self, state: &[f64]) -> Vec<f64> {
+        let s = self.parameters.velocity_scale_s;
+        state.iter().enumerate().map(|(i, &v)| if i % 2 == 1 { v * s } else { v }).collect()
+    }
+
+    /// The inverse of [`MotionDatabase::clustering_state`] (exact for the default s = 2⁻³ s).
+    fn physical_state(&self, x: &[f64]) -> Vec<f64> {
+        let s = self.parameters.velocity_scale_s;
+        x.iter().enumerate().map(|(i, &v)| if i % 2 == 1 { v / s } else { v }).collect()
+    }
+
     fn check_state(&self, state: &[f64]) -> Result<()> {
         if state.len() != self.state_dimension() {
             return Err(Error::StateDimension {
@@ -338,11 +351,13 @@ impl<'a> Level<'a> {
         Ok(self.graph.path_nodes[range.end - 1] as usize)
     }
 
-    /// The node whose representative is nearest (Euclidean) to `state` (length 2d, interleaved as eq. 16).
+    /// The node whose representative is nearest (Euclidean, in the clustering state of
+    /// [`BuildParameters::velocity_scale_s`]) to `state` (rad, rad/s; length 2d, interleaved as eq. 16).
     /// Exact; ties go to the smaller node id. About a microsecond on a level of a few thousand nodes.
     pub fn nearest_node(&self, state: &[f64]) -> Result<NearestNode> {
         self.db.check_state(state)?;
-        let (id, distance) = nearest::nearest(&self.db.tree, self.graph.level, state);
+        let query = self.db.clustering_state(state);
+        let (id, distance) = nearest::nearest(&self.db.tree, self.graph.level, &query);
         let index = self.graph.local_index(id).expect("the search returns a node of the level");
         Ok(NearestNode { index, node: NodeId(id), distance })
     }
@@ -350,7 +365,8 @@ impl<'a> Level<'a> {
     /// The same answer as [`Level::nearest_node`] by checking every node (reference for tests).
     pub fn nearest_node_brute_force(&self, state: &[f64]) -> Result<NearestNode> {
         self.db.check_state(state)?;
-        let (id, distance) = nearest::nearest_brute_force(&self.db.tree, &self.graph.nodes, state);
+        let query = self.db.clustering_state(state);
+        let (id, distance) = nearest::nearest_brute_force(&self.db.tree, &self.graph.nodes, &query);
         let index = self.graph.local_index(id).expect("a node of the level");
         Ok(NearestNode { index, node: NodeId(id), distance })
     }
@@ -418,25 +434,25 @@ impl<'a> Node<'a> {
         self.db.tree.visit_count[self.i()] as usize
     }
 
-    /// d_k of eq. 17.
+    /// d_k of eq. 17, in the clustering state ([`BuildParameters::velocity_scale_s`]).
     pub fn mean_distance(&self) -> f64 {
         self.db.tree.mean_distance[self.i()]
     }
 
-    /// Largest distance of a sample to the node mean.
+    /// Largest distance of a sample to the node mean, in the clustering state.
     pub fn bounding_radius(&self) -> f64 {
         self.db.tree.bounding_radius[self.i()]
     }
 
-    /// The centroid (mean of the node's state vectors).
-    pub fn mean_state(&self) -> &'a [f64] {
-        self.db.tree.mean_state(self.id)
+    /// The centroid (mean of the node's state vectors; rad, rad/s as eq. 16).
+    pub fn mean_state(&self) -> Vec<f64> {
+        self.db.physical_state(self.db.tree.mean_state(self.id))
     }
 
-    /// The state the node stands for: the exact start/final configuration if it holds exactly one, else the
-    /// mean (`representative_kind` says which).
-    pub fn representative(&self) -> &'a [f64] {
-        self.db.tree.representative(self.id)
+    /// The state the node stands for (rad, rad/s as eq. 16): the exact start/final configuration if it holds
+    /// exactly one, else the mean (`representative_kind` says which).
+    pub fn representative(&self) -> Vec<f64> {
+        self.db.physical_state(self.db.tree.representative(self.id))
     }
 
     pub fn representative_kind(&self) -> Representative {

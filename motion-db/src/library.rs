@@ -128,6 +128,16 @@ impl MotionLibrary {
         })
     }
 
+    /// A copy whose state vectors have every velocity multiplied by `scale` (the clustering state of
+    /// [`crate::BuildParameters::velocity_scale_s`]).
+    pub(crate) fn with_velocity_scale(&self, scale: f64) -> Self {
+        let mut scaled = self.clone();
+        for v in scaled.states.iter_mut().skip(1).step_by(2) {
+            *v *= scale;
+        }
+        scaled
+    }
+
     /// Reserves room for `samples` more samples.
     pub fn reserve(&mut self, samples: usize) {
         self.states.reserve(samples * 2 * self.dof);

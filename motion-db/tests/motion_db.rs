@@ -25,6 +25,12 @@ fn demo(name: &str, states: &[f64], torques: &[(f64, &[f64])]) -> Demonstration 
 /// Two 1-joint demonstrations, states [q, q̇]:
 /// a: (0,1) (0.5,1) (1,1) (10,1) (11,0)   b: (10.2,1) (10.4,0);  Δ = 0.1 s, κ ∈ {1, 2}.
 fn tiny() -> MotionDatabase {
+    tiny_with_velocity_scale(1.0)
+}
+
+/// [`tiny`] with the velocities weighted by `s` in the clustering state (1: eq. 16 as printed, which the hand
+/// computation below uses).
+fn tiny_with_velocity_scale(s: f64) -> MotionDatabase {
     let a = demo(
         "a",
         &[0.0, 1.0, 0.5, 1.0, 1.0, 1.0, 10.0, 1.0, 11.0, 0.0],
@@ -32,8 +38,40 @@ fn tiny() -> MotionDatabase {
     );
     let b = demo("b", &[10.2, 1.0, 10.4, 0.0], &[(2.0, &[60.0, 70.0]), (1.0, &[6.0, 7.0])]);
     let library = MotionLibrary::new(vec![a, b]).unwrap();
-    let parameters = BuildParameters { sampling_interval_s: 0.1, split_threshold: 1.0, ..Default::default() };
+    let parameters = BuildParameters {
+        sampling_interval_s: 0.1,
+        split_threshold: 1.0,
+        velocity_scale_s: s,
+        ..Default::default()
+    };
     MotionDatabase::build(&library, &parameters).unwrap()
+}
+
+/// With s = 2⁻³ s every distance of the tree weighs velocities by s, while the states it gives back stay in
+/// rad and rad/s (exactly: s is a power of two): d_k of node B in the weighted metric, and a nearest-node
+/// query that the weight decides.
+#[test]
+fn the_velocity_scale_weighs_velocities_in_every_distance() {
+    let s = 0.125;
+    let db = tiny_with_velocity_scale(s);
+    let level = db.deepest_level();
+    let b = level.node(1);
+    assert_eq!(b.demonstrations(), &[0, 1]);
+    let (bq, bv) = (b.mean_state()[0], b.mean_state()[1]);
+    assert!(close(bq, (10.0 + 11.0 + 10.2 + 10.4) / 4.0) && close(bv, 0.5), "physical mean {bq}, {bv}");
+    let d_b = [(10.0, 1.0), (11.0, 0.0), (10.2, 1.0), (10.4, 0.0)]
+        .iter()
+        .map(|(q, v): &(f64, f64)| ((q - bq).powi(2) + (s * (v - bv)).powi(2)).sqrt())
+        .sum::<f64>()
+        / 4.0;
+    assert!(close(b.mean_distance(), d_b), "{} vs {d_b}", b.mean_distance());
+    assert_eq!(level.node(0).representative(), vec![0.0, 1.0], "the exact start comes back exactly");
+    // (5.5, 8): unweighted nearer A's start (0, 1) than B's mean (10.4, 0.5); weighted, B's is nearer.
+    let query = [5.5, 8.0];
+    assert_eq!(tiny().deepest_level().nearest_node(&query).unwrap().index, 0);
+    let hit = level.nearest_node(&query).unwrap();
+    assert_eq!(hit.index, 1);
+    assert!(close(hit.distance, ((5.5 - bq).powi(2) + (s * (8.0 - bv)).powi(2)).sqrt()));
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -353,7 +391,7 @@ fn nearest_node_equals_brute_force() {
         }
         // A node's own representative is its nearest node (distance 0).
         for k in (0..level.node_count()).step_by(7) {
-            let hit = level.nearest_node(level.node(k).representative()).unwrap();
+            let hit = level.nearest_node(&level.node(k).representative()).unwrap();
             assert_eq!(hit.distance, 0.0);
         }
     }
@@ -390,7 +428,15 @@ fn damaged_bytes_are_errors() {
     let mut newer = bytes.clone();
     newer[8] = 99;
     let err = MotionDatabase::from_bytes(&newer).unwrap_err();
-    assert!(matches!(err, Error::UnsupportedFormatVersion { found: 99, supported: 1 }), "{err}");
+    assert!(matches!(err, Error::UnsupportedFormatVersion { found: 99, supported: 2 }), "{err}");
+    // A version-1 database (before the velocity scale) is refused with the advice to rebuild.
+    let mut older = bytes.clone();
+    older[8] = 1;
+    let err = MotionDatabase::from_bytes(&older).unwrap_err();
+    assert!(
+        matches!(err, Error::UnsupportedFormatVersion { found: 1, .. })
+            && err.to_string().contains("rebuild")
+    );
 }
 
 #[test]

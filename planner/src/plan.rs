@@ -211,7 +211,7 @@ impl Planner {
             } else if i + 1 == path.nodes.len() {
                 to_state.clone()
             } else {
-                node.representative().to_vec()
+                node.representative()
             };
             sequence.push(SequencePoint {
                 state,

@@ -400,11 +400,16 @@ impl Staleness {
 pub struct BuildParameters {
     /// Δ, seconds between consecutive state samples at κ = 1; a sample lasts κ·Δ at time scale κ.
     pub sampling_interval_s: f64,
-    /// A node stops splitting when its d_k (eq. 17, mean Euclidean distance to its centroid in the mixed
-    /// rad / rad·s⁻¹ state space) is below this. Default 0.05: a deepest-level node then spans roughly
-    /// 4·d_k ≈ 0.2 of state-space arc length (≈ 20 nodes along a 1 rad, 1 s reach), and demonstrations
-    /// passing within a few hundredths of each other share nodes, which is what connects them.
+    /// A node stops splitting when its d_k (eq. 17, mean Euclidean distance to its centroid in the
+    /// clustering state, see `velocity_scale_s`) is below this. Default 0.05: a deepest-level node then
+    /// spans roughly 4·d_k ≈ 0.2 of state-space arc length, and demonstrations passing within a few
+    /// hundredths of each other share nodes, which is what connects them.
     pub split_threshold: f64,
+    /// s [s], the weight of the velocities in the clustering state `[q1, s q̇1, …]`: a velocity difference
+    /// counts as the position difference it makes in s seconds. Default 0.125 (eq. 16 as printed is 1):
+    /// movements that cross share nodes, the same stretch passed the other way does not (the figures are
+    /// in `docs/protocol.md`, the motion database).
+    pub velocity_scale_s: f64,
     /// Cap on Lloyd iterations per 2-means split (the last assignment is kept when it is reached; the
     /// build statistics count such splits). Default 100; typical splits converge in 5-30.
     pub max_kmeans_iterations: u32,
@@ -418,6 +423,7 @@ impl Default for BuildParameters {
         BuildParameters {
             sampling_interval_s: 0.01,
             split_threshold: 0.05,
+            velocity_scale_s: 0.125,
             max_kmeans_iterations: 100,
             max_levels: 64,
         }
@@ -439,6 +445,12 @@ impl BuildParameters {
             self.split_threshold,
             (0.0..=100.0).contains(&self.split_threshold),
             "a distance in [0, 100] (e.g. 0.05; a whole arm's state space spans ~10)",
+        )?;
+        FieldError::check(
+            "velocity_scale_s",
+            self.velocity_scale_s,
+            (1e-3..=10.0).contains(&self.velocity_scale_s),
+            "a time in [0.001, 10] s (e.g. 0.125; 1 is eq. 16 as printed)",
         )?;
         FieldError::check(
             "max_kmeans_iterations",
