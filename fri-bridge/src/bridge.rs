@@ -148,6 +148,8 @@ pub struct Bridge {
     send_seq: u16,
     pub counters: Counters,
     pub latency: LatencyHistogram,
+    /// Real time: the bridge's own time per answered cycle ([`ModeStatus::bridge_latency`]).
+    pub own_latency: LatencyHistogram,
     pub periods_streamed: u64,
     pub periods_stale: u64,
 }
@@ -182,6 +184,7 @@ impl Bridge {
             send_seq: 0,
             counters: Counters::default(),
             latency: LatencyHistogram::default(),
+            own_latency: LatencyHistogram::default(),
             periods_streamed: 0,
             periods_stale: 0,
         })
@@ -425,6 +428,7 @@ impl Bridge {
             commands_missed: self.counters.missed,
             last_rejection: self.counters.last_rejection.clone(),
             command_latency: self.latency.summary(),
+            bridge_latency: self.own_latency.summary(),
             wake_lateness: None,
             periods_streamed: self.periods_streamed,
             periods_stale: self.periods_stale,

@@ -12,7 +12,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
-use fri::{CmdData, MsrData, CMD_SIZE};
+use fri::{CmdData, InterfaceState, MsrData, Quality, CMD_SIZE};
 use protocol::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrWriter};
 use protocol::msg::robot::{
     ClockMode, HoldReason, ModeRequest, RobotCommand, RobotDynamics, RobotInfo, RobotState,
@@ -170,12 +170,15 @@ struct ControlLoop {
     published_at: Option<Instant>,
     packets: u64,
     links_lost: u64,
+    /// The KRC's interface state and quality of the previous packet, to log their changes.
+    krc_link: (Option<InterfaceState>, Option<Quality>),
 }
 
 /// What the wait for the client ended with.
 enum Waited {
-    /// Answer the KRC now with the command in effect.
-    Answered,
+    /// Answer the KRC now with the command in effect (real time: the arrival of the command answering
+    /// this packet, if it came in time).
+    Answered(Option<Instant>),
     /// An answer already went out (a reset).
     Sent,
     /// No answer: the link changed while waiting (see `watch_link_while_waiting`).
@@ -223,6 +226,7 @@ impl ControlLoop {
             published_at: None,
             packets: 0,
             links_lost: 0,
+            krc_link: (None, None),
         }
     }
 
@@ -337,12 +341,11 @@ impl ControlLoop {
                 tracing::info!("the KRC at {from} answers");
             }
             let was_ready = self.bridge.ready();
+            let was_commanding = self.bridge.commanding();
             self.bridge.on_msr(&self.msr, seq);
-            if let Some(token) = self.bridge.reset_done() {
-                if let Some((t, reply)) = self.pending_reset.take() {
-                    debug_assert_eq!(t, token);
-                    let _ = reply.send(Ok(self.bridge.status()));
-                }
+            self.log_krc_link(was_commanding);
+            let reset_done = self.bridge.reset_done();
+            if reset_done.is_some() {
                 // The reset packet needs the client's answer, not the resend of ours.
                 self.answered = None;
             }
@@ -353,6 +356,13 @@ impl ControlLoop {
                 self.end_realtime_period();
             }
             self.publish();
+            if let Some(token) = reset_done {
+                // Answered once the reset arm's state is out, so that the client's next state is it.
+                if let Some((t, reply)) = self.pending_reset.take() {
+                    debug_assert_eq!(t, token);
+                    let _ = reply.send(Ok(self.bridge.status()));
+                }
+            }
             if !again {
                 self.publish_dynamics();
             }
@@ -372,14 +382,45 @@ impl ControlLoop {
                 self.send_answer(from)?;
                 continue;
             }
+            // Taken now: the command's latency takes it when the answer comes.
+            let published = self.published_at;
             let waited =
                 if self.lockstep() { self.wait_lockstep(from)? } else { self.wait_realtime(arrived)? };
             match waited {
                 Waited::Stop => return Ok(()),
                 Waited::Sent | Waited::Skipped => {}
-                Waited::Answered => self.send_answer(from)?,
+                Waited::Answered(command) => {
+                    self.send_answer(from)?;
+                    if let (Some(command), Some(published)) = (command, published) {
+                        // The bridge's own time in this cycle: packet in → state out, command in → packet out.
+                        let own = published.saturating_duration_since(arrived) + command.elapsed();
+                        self.bridge.own_latency.record(own);
+                    }
+                }
             }
         }
+    }
+
+    /// The KRC's FRI state and quality as they change: a warning when commanding stops (the arm is held,
+    /// reason `link`), so that an aborted run names its cause in the bridge's log.
+    fn log_krc_link(&mut self, was_commanding: bool) {
+        let now = (self.bridge.krc_state(), self.bridge.quality());
+        if now == self.krc_link {
+            return;
+        }
+        let name = |x: Option<&'static str>| x.unwrap_or("unknown");
+        let (state, quality) = (name(now.0.map(InterfaceState::as_str)), name(now.1.map(Quality::as_str)));
+        if was_commanding && !self.bridge.commanding() {
+            tracing::warn!(
+                "the KRC is at FRI {state}, quality {quality} (commanding needs command at {} or better): \
+                 holding the arm (link) after {} packets",
+                self.bridge.settings().min_quality.as_str(),
+                self.packets
+            );
+        } else {
+            tracing::info!("the KRC is at FRI {state}, quality {quality}");
+        }
+        self.krc_link = now;
     }
 
     fn become_ready(&mut self) {
@@ -519,7 +560,7 @@ impl ControlLoop {
                 }
                 Ok(Event::Command(bytes, enc, at)) => {
                     if self.handle_command(&bytes, &enc, at) == Some(SeqVerdict::Current) {
-                        return Ok(Waited::Answered);
+                        return Ok(Waited::Answered(None));
                     }
                 }
             }
@@ -565,15 +606,15 @@ impl ControlLoop {
         loop {
             let now = Instant::now();
             if now >= deadline {
-                return Ok(Waited::Answered);
+                return Ok(Waited::Answered(None));
             }
             match self.rx.recv_timeout(deadline - now) {
                 Ok(Event::Shutdown) | Err(RecvTimeoutError::Disconnected) => return Ok(Waited::Stop),
-                Err(RecvTimeoutError::Timeout) => return Ok(Waited::Answered),
+                Err(RecvTimeoutError::Timeout) => return Ok(Waited::Answered(None)),
                 Ok(Event::Mode(req, reply)) => self.handle_mode(req, reply),
                 Ok(Event::Command(bytes, enc, at)) => {
                     if self.handle_command(&bytes, &enc, at) == Some(SeqVerdict::Current) {
-                        return Ok(Waited::Answered);
+                        return Ok(Waited::Answered(Some(at)));
                     }
                 }
             }

@@ -561,11 +561,17 @@ impl Krc {
     /// The KRL program's cycle at the end of a period; entering or leaving command mode.
     fn program_cycle(&mut self) {
         if self.program.cycle(&self.from_remote, self.quality.quality()) {
-            tracing::info!(
-                "FRI {} (quality {})",
-                self.program.state.as_str(),
-                self.quality.quality().as_str()
-            );
+            let (state, quality) = (self.program.state.as_str(), self.quality.quality().as_str());
+            if self.program.state == InterfaceState::Monitor
+                && self.quality.quality() == Quality::Unacceptable
+            {
+                tracing::warn!(
+                    "FRISTOP: the link's quality is {quality} ({:.0} % of the last {QUALITY_WINDOW} packets unanswered in their cycle)",
+                    100.0 * self.quality.miss_rate()
+                );
+            } else {
+                tracing::info!("FRI {state} (quality {quality})");
+            }
             if self.program.state == InterfaceState::Monitor {
                 // FRISTOP: the KRL program holds the arm where it is.
                 self.plant.set_mode(RobotMode::Hold);

@@ -335,6 +335,7 @@ impl ControlLoop {
             commands_missed: c.missed,
             last_rejection: c.last_rejection.clone(),
             command_latency: self.latency.summary(),
+            bridge_latency: None,
             wake_lateness: self.wake_lateness.summary(),
             periods_streamed: self.monitor.periods_streamed,
             periods_stale: self.monitor.periods_stale,

@@ -12,7 +12,9 @@
 //!
 //! With `fri`, the robot is plant-sim as a KUKA controller behind `fri-bridge` (FRI 1.x over UDP, the
 //! bridge on the control link): the bridge counts the periods and measures the latency on its side, and
-//! the KRC the whole round trip (its packet out → the answer in), printed beside the direct figures'.
+//! the KRC the whole round trip (its packet out → the answer in), printed beside the direct figures', and
+//! the bridge its own time per cycle (the KRC's packet in → state out plus the command in → its answer
+//! out), against the target of at most 100 µs p99 added to the command path.
 //!
 //! `cargo build --release --bins && cargo bench -p reach --bench realtime [-- SECONDS] [fri]`
 
@@ -30,6 +32,8 @@ use reach::world::{World, WorldOptions};
 
 /// The target: at most this fraction of the commands missed or late.
 const TARGET: f64 = 0.001;
+/// With `fri`: the most the bridge may add to the command path, p99 [µs].
+const BRIDGE_TARGET_US: f64 = 100.0;
 /// How long the floors are measured before (TCP, then zenoh) and after (TCP) the run [s].
 const FLOOR_SECONDS: f64 = 20.0;
 const ZENOH_FLOOR_SECONDS: f64 = 10.0;
@@ -128,6 +132,18 @@ async fn main() {
     );
     if let Some(l) = &krc_round_trip {
         println!("the KRC's view: {l}");
+    }
+    if let Some(own) = &after.bridge_latency {
+        println!(
+            "the bridge's own time per cycle (packet in → state out, command in → packet out): p50 {} µs, \
+             p99 {} µs, max {} µs over {} cycles; target p99 ≤ {} µs: {}",
+            own.p50_us,
+            own.p99_us,
+            own.max_us,
+            own.count,
+            BRIDGE_TARGET_US,
+            if own.p99_us <= BRIDGE_TARGET_US { "met" } else { "not met" }
+        );
     }
     let quiet = floor.stale_fraction().max(floor_after.stale_fraction()) <= TARGET;
     println!(

@@ -486,6 +486,11 @@ pub struct ModeStatus {
     /// robot → client → robot), over every on-time command since the robot started.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub command_latency: Option<LatencySummary>,
+    /// A bridge to a robot (fri-bridge) in real time: what it adds to the command path per answered cycle,
+    /// the robot's packet in → state out plus the command in → the robot's packet out (the client's time
+    /// and the network legs excluded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bridge_latency: Option<LatencySummary>,
     /// Real time: how late the robot's control loop woke at the end of each period (its scheduling
     /// jitter; its change from one period to the next shortens or lengthens the client's window).
     #[serde(default, skip_serializing_if = "Option::is_none")]
