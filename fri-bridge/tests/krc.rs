@@ -25,9 +25,17 @@ struct Rig {
     log: tempfile::TempDir,
 }
 
+/// In real time both sides run under SCHED_FIFO, as a lab runs them (`docs/real-robot.md`): a KRC whose
+/// remote misses a fifth of its cycles stops FRI, and at normal priority the other processes of a 2-core
+/// machine take that from it (measured: FRISTOP at 21 % unanswered mid-test).
+const RT_PRIORITY: [&str; 2] = ["--rt-priority", "50"];
+
 fn start_krc(port: u16, clock: &str, extra: &[&str]) -> Process {
     let remote = format!("127.0.0.1:{port}");
     let mut args = vec!["run", "--clock", clock, "--fri", &remote];
+    if clock == "realtime" {
+        args.extend(RT_PRIORITY);
+    }
     args.extend(extra);
     Process::start_listening("plant-sim", &args, &[])
 }
@@ -36,7 +44,7 @@ fn start_bridge(port: u16, clock: &str, connect: &str, log: &std::path::Path) ->
     let listen = format!("127.0.0.1:{port}");
     let log = std::fs::File::create(log).unwrap();
     let endpoint = protocol::session::LoopbackEndpoint::reserve().unwrap();
-    let args = [
+    let mut args = vec![
         "run",
         "--clock",
         clock,
@@ -48,6 +56,9 @@ fn start_bridge(port: u16, clock: &str, connect: &str, log: &std::path::Path) ->
         "--connect",
         connect,
     ];
+    if clock == "realtime" {
+        args.extend(RT_PRIORITY);
+    }
     let mut p = Process::start_with("fri-bridge", &args, |c| {
         c.env("RUST_LOG", "fri_bridge=info,warn").stderr(log);
     });

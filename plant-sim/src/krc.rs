@@ -480,11 +480,18 @@ impl Krc {
 
     /// The command packet in `self.cmd` reached the KRC: the KRL program reads its exchange values, a
     /// simulator reset is done, and in command mode the command takes effect. Returns whether it was a
-    /// reset (which moves the arm without a cycle passing).
+    /// reset, or a duplicate of the answer that asked for one (no cycle passes: a reset moves the arm
+    /// without one).
     fn take_command(&mut self) -> bool {
         self.from_remote = self.cmd.krl;
         let token = self.cmd.krl.int[krl::RESET_TOKEN];
-        if token != 0 && token != self.last_reset_token {
+        // An answer carrying the reset it already did is a duplicate of the one that asked for it (the
+        // remote answered a resent packet before it saw the reset): its setpoint is the arm's before the
+        // reset, so it must not command the arm, and no cycle passes.
+        if token != 0 && token == self.last_reset_token {
+            return true;
+        }
+        if token != 0 {
             self.last_reset_token = token;
             let mut q = [0.0; DOF];
             for (q, r) in q.iter_mut().zip(&self.cmd.krl.real) {
