@@ -1,5 +1,6 @@
 //! Criterion benchmarks of what the stages run, on the fixture of `tests/product_paths.rs`: a 7-DoF,
-//! 2.3 s reach recorded at 1 kHz (2301 samples), 50 basis functions, ridge regression.
+//! 2.3 s reach recorded at 1 kHz (2301 samples), 50 basis functions; ridge regression for kinematic DMPs,
+//! output-error least squares for torque DMPs (`primitives::TORQUE_REGRESSION`), as the stages fit them.
 //!
 //! * `fit_kinematic_7dof_2301_samples` — [`Dmp::fit`] as the teach recorder and the planner fit a
 //!   demonstration (finite differences, regression, the fit report's rollout).
@@ -32,7 +33,7 @@ fn benches(c: &mut Criterion) {
     let mut cmp = Cmp::new(dmp.clone());
     for kappa in [1.0, 2.0, 3.0] {
         let (t, tau) = recorded_torques(kappa);
-        cmp.fit_torque(kappa, &t, &tau, &torque_config, Regression::default()).unwrap();
+        cmp.fit_torque(kappa, &t, &tau, &torque_config, primitives::TORQUE_REGRESSION).unwrap();
     }
 
     c.bench_function("fit_kinematic_7dof_2301_samples", |b| {
@@ -48,7 +49,7 @@ fn benches(c: &mut Criterion) {
                     black_box(&slow_times),
                     black_box(&slow_torques),
                     &torque_config,
-                    Regression::default(),
+                    primitives::TORQUE_REGRESSION,
                 )
                 .unwrap()
         })

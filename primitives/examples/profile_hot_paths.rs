@@ -34,7 +34,7 @@ fn main() {
         })
         .collect();
     for (kappa, t, tau) in &recordings {
-        cmp.fit_torque(*kappa, t, tau, &torque_config, Regression::default()).expect("fit_torque");
+        cmp.fit_torque(*kappa, t, tau, &torque_config, primitives::TORQUE_REGRESSION).expect("fit_torque");
     }
     let grid = database_times(dmp.duration());
     let mut check = 0.0;
@@ -46,9 +46,15 @@ fn main() {
                 .worst_rmse(),
             "fit_torque" => {
                 let (kappa, t, tau) = &recordings[1];
-                cmp.fit_torque(*kappa, black_box(t), black_box(tau), &torque_config, Regression::default())
-                    .expect("fit_torque")
-                    .worst_rmse()
+                cmp.fit_torque(
+                    *kappa,
+                    black_box(t),
+                    black_box(tau),
+                    &torque_config,
+                    primitives::TORQUE_REGRESSION,
+                )
+                .expect("fit_torque")
+                .worst_rmse()
             }
             "sample" => [1.0, 2.0, 3.0]
                 .into_iter()

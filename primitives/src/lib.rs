@@ -70,7 +70,7 @@ pub use error::{PrimitivesError, Result};
 pub use fit::FitReport;
 pub use integrate::Integrator;
 pub use phase::Phase;
-pub use regression::{Regression, DEFAULT_OUTPUT_ERROR_LAMBDA, DEFAULT_RIDGE_LAMBDA};
+pub use regression::{Regression, DEFAULT_OUTPUT_ERROR_LAMBDA, DEFAULT_RIDGE_LAMBDA, TORQUE_REGRESSION};
 pub use rollout::Rollout;
 pub use runner::DmpRunner;
 pub use samples::Samples;

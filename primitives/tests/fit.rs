@@ -176,7 +176,7 @@ fn output_error_fits_noisy_torques_without_the_start_swing() {
         }
         worst
     };
-    let oe = Regression::OutputError { lambda: primitives::DEFAULT_OUTPUT_ERROR_LAMBDA };
+    let oe = primitives::TORQUE_REGRESSION;
     let (oe_noisy, ridge_noisy) = (deviation(&noisy, oe), deviation(&noisy, Regression::default()));
     let (oe_clean, ridge_clean) = (deviation(&clean, oe), deviation(&clean, Regression::default()));
     assert!(oe_noisy <= oe_clean + 0.05, "output error: {oe_noisy} on noisy, {oe_clean} on clean torques");

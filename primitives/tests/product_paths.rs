@@ -53,7 +53,7 @@ fn outputs() -> BTreeMap<String, Vec<f64>> {
     let config = DmpConfig { initial_velocity: InitialVelocity::Zero, ..DmpConfig::default() };
     for kappa in KAPPAS {
         let (t, tau) = recorded_torques(kappa);
-        let r = cmp.fit_torque(kappa, &t, &tau, &config, Regression::default()).unwrap();
+        let r = cmp.fit_torque(kappa, &t, &tau, &config, primitives::TORQUE_REGRESSION).unwrap();
         // Started at rest against the data's initial slope: errors up to ≈ 0.5 N·m near the start.
         assert!(r.worst_rmse() < 0.2, "κ {kappa}: {r:?}");
         out.insert(

@@ -6,7 +6,7 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
-use primitives::{Cmp, Dmp, DmpConfig, InitialVelocity, Regression};
+use primitives::{Cmp, Dmp, DmpConfig, InitialVelocity};
 use protocol::client::{DbClient, ExecutorClient};
 use protocol::msg::db::NewCmp;
 use protocol::msg::executor::{Controller, GainsError, RunRequest};
@@ -16,14 +16,6 @@ use protocol::query::QueryError;
 
 use crate::feedforward_target::feedforward_target;
 use crate::kept_runs::{KeptRun, KeptRuns};
-
-/// How a torque DMP is fitted to a C_high run's torques: output-error least squares
-/// ([`Regression::OutputError`]), since a robot reports *measured* torques (the LWR's joint torque
-/// sensors), whose noise the equation-error fit of eq. 13 — a second difference of the signal — turns into
-/// swings of several N·m at the ends of the movement. The weights whose rollout is closest to the torques
-/// need no derivative of them; on a noise-free signal both fits agree (`docs/feedforward.md`).
-pub const TORQUE_REGRESSION: Regression =
-    Regression::OutputError { lambda: primitives::DEFAULT_OUTPUT_ERROR_LAMBDA };
 
 #[derive(Debug, thiserror::Error)]
 pub enum LearnError {
@@ -146,7 +138,7 @@ pub async fn learn(
         let signal = feedforward_target(&run.samples, &req.options.gains, req.target)
             .map_err(|e| LearnError::Fit { kappa, reason: e.to_string() })?;
         let fit = cmp
-            .fit_torque(kappa, &signal.times, &signal.torques, &config, TORQUE_REGRESSION)
+            .fit_torque(kappa, &signal.times, &signal.torques, &config, primitives::TORQUE_REGRESSION)
             .map_err(|e| LearnError::Fit { kappa, reason: e.to_string() })?;
         let report = KappaReport {
             kappa,

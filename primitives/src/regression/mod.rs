@@ -40,6 +40,13 @@ pub const DEFAULT_RIDGE_LAMBDA: f64 = 1e-8;
 /// zero instead of absorbing the noise of the last samples.
 pub const DEFAULT_OUTPUT_ERROR_LAMBDA: f64 = 1e-6;
 
+/// How torque DMPs are fitted to a robot's torques (the torque learner, its benchmarks and tests):
+/// output-error least squares, since a robot reports *measured* torques (the LWR's joint torque sensors),
+/// whose noise the equation-error fit of eq. 13 — a second difference of the signal — turns into swings of
+/// several N·m at the ends of the movement. On a noise-free signal the two fits agree
+/// (`docs/feedforward.md`, "Fitting a measured torque").
+pub const TORQUE_REGRESSION: Regression = Regression::OutputError { lambda: DEFAULT_OUTPUT_ERROR_LAMBDA };
+
 /// How the forcing-term weights are learned from the targets of eq. 8.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "method", rename_all = "snake_case")]
