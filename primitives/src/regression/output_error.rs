@@ -89,22 +89,7 @@ pub(crate) fn fit(
         .rollout_at_times(1.0, times, max_step, Integrator::Rk4)?
         .positions;
     let residual = DMatrix::from_fn(n, dof, |k, j| y[j * n + k] - free[(k, j)]);
-    let mut gram = g.tr_mul(&g);
-    let scale = lambda * gram.trace() / n_basis as f64;
-    for i in 0..n_basis {
-        gram[(i, i)] += scale;
-    }
-    let rhs = g.tr_mul(&residual);
-    let cholesky = gram.cholesky().ok_or(PrimitivesError::NotPositiveDefinite { lambda })?;
-    let w = cholesky.solve(&rhs);
-    if w.iter().any(|v| !v.is_finite()) {
-        return Err(PrimitivesError::NotPositiveDefinite { lambda });
-    }
-    let mut out = vec![0.0; n_basis * dof];
-    for i in 0..n_basis {
-        for j in 0..dof {
-            out[i * dof + j] = w[(i, j)];
-        }
-    }
-    Ok(out)
+    let gram = g.tr_mul(&g);
+    let diagonal = lambda * gram.trace() / n_basis as f64;
+    super::ridge::solve_normal_equations(gram, &g.tr_mul(&residual), diagonal, lambda)
 }

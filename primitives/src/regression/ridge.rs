@@ -43,12 +43,24 @@ pub(crate) fn fit(
             return banded::<16>(n_basis, design, targets, dof, lambda);
         }
     }
-    let (mut g, b) = accumulate_columns(n_basis, design, targets, dof);
+    let (g, b) = accumulate_columns(n_basis, design, targets, dof);
+    solve_normal_equations(g, &b, lambda, lambda)
+}
+
+/// Weights `w[i * dof + j]` of the normal equations `(G + diagonal I) W = B` (`G` N × N symmetric, `B`
+/// N × dof) by a dense Cholesky; `lambda` is the caller's regularisation, named in the error.
+pub(super) fn solve_normal_equations(
+    mut gram: DMatrix<f64>,
+    rhs: &DMatrix<f64>,
+    diagonal: f64,
+    lambda: f64,
+) -> Result<Vec<f64>> {
+    let (n_basis, dof) = rhs.shape();
     for a in 0..n_basis {
-        g[(a, a)] += lambda;
+        gram[(a, a)] += diagonal;
     }
-    let cholesky = g.cholesky().ok_or(PrimitivesError::NotPositiveDefinite { lambda })?;
-    let w = cholesky.solve(&b);
+    let cholesky = gram.cholesky().ok_or(PrimitivesError::NotPositiveDefinite { lambda })?;
+    let w = cholesky.solve(rhs);
     if w.iter().any(|v| !v.is_finite()) {
         return Err(PrimitivesError::NotPositiveDefinite { lambda });
     }
