@@ -34,10 +34,10 @@ use crate::error::{PrimitivesError, Result};
 /// not to bias a fit measurably, large enough to keep the normal equations well conditioned.
 pub const DEFAULT_RIDGE_LAMBDA: f64 = 1e-8;
 
-/// Default output-error regularisation, relative to the mean diagonal of `GᵀG` ([`output_error`]): the
-/// functions the data determines have diagonals within ~10x of the mean, so they move by < 1e−5 of their
-/// value; the ones centred at or past the last sample (diagonals ~1e−6 of the mean and below) are pulled to
-/// zero instead of absorbing the noise of the last samples.
+/// Default output-error regularisation, relative to the mean diagonal of `GᵀG` ([`output_error`]): a guard
+/// for the Cholesky, not a smoothing. Measured on a 2.3 s movement with 50 functions, the diagonals span
+/// 3.7 to 4.2e−4 of their mean, so 1e−6 adds 0.24 % to the smallest (the last function's), 0.016 % to the
+/// next and at most 4e−5 of the others.
 pub const DEFAULT_OUTPUT_ERROR_LAMBDA: f64 = 1e-6;
 
 /// How torque DMPs are fitted to a robot's torques (the torque learner, its benchmarks and tests):

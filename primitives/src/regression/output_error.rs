@@ -19,13 +19,16 @@
 //! are the maximum-likelihood weights, and what they minimise is exactly the fit report's error.
 //!
 //! `G` is computed as one rollout of an `N`-DoF DMP whose weight matrix is the identity (one basis
-//! evaluation per step for all columns). Cost: that rollout, `n N²/2` multiply-adds for `GᵀG` (n samples)
-//! and an `N × N` Cholesky — a few ms for a 7-DoF, 7000-sample, 50-function fit.
+//! evaluation per step for all columns). Cost: that rollout, `n N²` multiply-adds for `GᵀG` (n samples)
+//! and an `N × N` Cholesky: 14.7 ms for a 7-DoF, 4601-sample, 50-function fit with its report
+//! (`fit_torque_7dof_kappa2_4601_samples`, docs/BENCHMARKS.md).
 //!
-//! **Regularisation.** The functions whose centres lie at or past the last sample act on the data only
-//! through its last few samples, so their columns of `G` are small and their weights poorly determined by
-//! the data. `λ' = λ · tr(GᵀG) / N` (λ relative to the mean diagonal, [`super::DEFAULT_OUTPUT_ERROR_LAMBDA`])
-//! keeps the system well conditioned and pulls only those weights towards zero.
+//! **Regularisation.** The last functions act on the data only through its last samples, so their
+//! columns of `G` are small: on a 2.3 s movement with 50 functions the diagonal of `GᵀG` spans 3.7 to
+//! 4.2e−4 of its mean (the last function, centred at the last sample). `λ' = λ · tr(GᵀG) / N` (λ relative
+//! to the mean diagonal, [`super::DEFAULT_OUTPUT_ERROR_LAMBDA`]) is a guard for the Cholesky, not a
+//! smoothing: at λ = 1e−6 it adds 0.24 % to the last diagonal, 0.016 % to the one before and at most
+//! 4e−5 of the others.
 
 use nalgebra::DMatrix;
 
