@@ -519,3 +519,57 @@ fn time_scale_lookup_tolerates_rounding() {
     let db = tiny();
     assert_eq!(db.time_scale_index(2.0 + 1e-12).unwrap(), 1);
 }
+
+/// A 2-joint minimum-jerk reach from `a` to `b` in 2 s, sampled every 10 ms as eq. 16's states.
+fn reach_2dof(name: &str, a: [f64; 2], b: [f64; 2]) -> Demonstration {
+    let (duration, dt) = (2.0, 0.01);
+    let n = (duration / dt) as usize + 1;
+    let mut states = Vec::with_capacity(4 * n);
+    for k in 0..n {
+        let u = k as f64 * dt / duration;
+        let s = 10.0 * u.powi(3) - 15.0 * u.powi(4) + 6.0 * u.powi(5);
+        let sd = (30.0 * u * u - 60.0 * u.powi(3) + 30.0 * u.powi(4)) / duration;
+        for j in 0..2 {
+            states.extend([a[j] + (b[j] - a[j]) * s, (b[j] - a[j]) * sd]);
+        }
+    }
+    Demonstration {
+        name: name.into(),
+        states,
+        phases: (0..n).map(|k| (-2.0 * k as f64 / (n - 1) as f64).exp()).collect(),
+        torques: vec![TorqueTrajectory { time_scale: 1.0, torques: vec![0.0; 2 * n] }],
+    }
+}
+
+/// Two reaches that cross at an angle, as the default scenario's do (their positions meet mid-movement
+/// with velocities 0.28 rad/s apart: (0.94, ±0.14) rad/s), and a third that passes the first one's path
+/// the other way (velocities 1.9 rad/s apart). With velocities weighted by s = 1 s (eq. 16 as printed) the
+/// crossing falls in two deepest-level nodes, one per movement, so no path can switch there; with the
+/// default s = 0.125 s the two share the node, and the opposite pass still has a node of its own.
+#[test]
+fn crossing_movements_share_a_node_and_opposite_passes_do_not() {
+    let library = || {
+        MotionLibrary::new(vec![
+            reach_2dof("a", [-0.5, -0.075], [0.5, 0.075]),
+            reach_2dof("b", [-0.5, 0.075], [0.5, -0.075]),
+            reach_2dof("c", [0.5, 0.0], [-0.5, 0.0]),
+        ])
+        .unwrap()
+    };
+    // The three mid-movement states (all at q = 0), interleaved [q1, q̇1, q2, q̇2].
+    let (a, b, c) = ([0.0, 0.9375, 0.0, 0.140625], [0.0, 0.9375, 0.0, -0.140625], [0.0, -0.9375, 0.0, 0.0]);
+    let nodes = |s: f64| {
+        let parameters = BuildParameters { velocity_scale_s: s, ..Default::default() };
+        let db = MotionDatabase::build(&library(), &parameters).unwrap();
+        let level = db.deepest_level();
+        let at = |x: &[f64]| level.nearest_node(x).unwrap().index;
+        let (na, nb, nc) = (at(&a), at(&b), at(&c));
+        (na, nb, nc, level.node(na).demonstrations().to_vec())
+    };
+    let (na, nb, _, _) = nodes(1.0);
+    assert_ne!(na, nb, "s = 1 s: the crossing in one node");
+    let (na, nb, nc, shared) = nodes(0.125);
+    assert_eq!(na, nb, "s = 0.125 s: the crossing in two nodes");
+    assert_eq!(shared, vec![0, 1], "the crossing node holds a and b");
+    assert_ne!(na, nc, "the opposite pass shares the node");
+}
