@@ -332,8 +332,15 @@ impl CmpRunner {
             Integrator::SemiImplicitEuler => 0.0,
         };
         let x_next = self.phase_system.at_time(t_new, self.duration, self.kappa);
+        // Past the end of the movement the feed-forward torque keeps its value at the end: the arm rests at
+        // the goal, and the torque that held it there closed the run it was learned from. The torque DMP's
+        // forcing term beyond its data is an extrapolation (measured on the stages' fixture: 24-48 N·m off
+        // by 1.5 κ τ_dmp, the run's last torque not being at rest).
+        let torque_runs = !self.is_finished();
         self.kinematic.advance(&cmp.kinematic, self.integrator, x_mid, x_next, dt);
-        self.torque.advance(torque, self.integrator, x_mid, x_next, dt);
+        if torque_runs {
+            self.torque.advance(torque, self.integrator, x_mid, x_next, dt);
+        }
         self.time = t_new;
         self.phase = x_next;
         Ok(())
@@ -362,7 +369,8 @@ impl CmpRunner {
         self.kinematic.acceleration()
     }
 
-    /// Feed-forward torques `τ_ff` of eq. 14 for this κ.
+    /// Feed-forward torques `τ_ff` of eq. 14 for this κ (held at their value at the end once the movement
+    /// is finished).
     pub fn feedforward_torque(&self) -> &[f64] {
         self.torque.position()
     }

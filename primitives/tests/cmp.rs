@@ -104,6 +104,26 @@ fn cmp_runner_steps_kinematics_and_torques_in_lockstep() {
     assert_eq!(both.position(), cmp.kinematic().start());
 }
 
+/// Past the end of the movement the runner's feed-forward torque keeps its value at the end, while the
+/// torque DMP's own rollout beyond its data drifts (its last weights extrapolate: measured here 2.4 N·m by
+/// 1.5 τ_dmp, 24-48 N·m on the stages' fixture); positions keep converging to the goal.
+#[test]
+fn the_feedforward_torque_holds_its_end_value_past_the_movement() {
+    let cmp = cmp_with_torques(&[1.0]);
+    let mut runner = CmpRunner::new(&cmp, 1.0).unwrap();
+    while !runner.is_finished() {
+        runner.step(&cmp, 1e-3).unwrap();
+    }
+    let at_end = runner.feedforward_torque().to_vec();
+    for _ in 0..1000 {
+        runner.step(&cmp, 1e-3).unwrap();
+        assert_eq!(runner.feedforward_torque(), &at_end[..]);
+    }
+    let goal = cmp.kinematic().goal();
+    let off = (0..DOF).map(|j| (runner.position()[j] - goal[j]).abs()).fold(0.0, f64::max);
+    assert!(off < 1e-3, "positions {off} rad from the goal 1 s past the end");
+}
+
 /// κ keys: sorted, matched within a relative 1e-6, replaced on re-insert; a κ that was not learned is an
 /// error listing the learned ones.
 #[test]
