@@ -115,17 +115,19 @@ pub(crate) struct BinaryTree {
 /// Per-sample facts the node statistics need, computed once per build.
 pub(crate) struct SampleIndex<'a> {
     pub library: &'a MotionLibrary,
+    /// The library's states in the clustering state (`MotionLibrary::clustering_states`), n × 2d.
+    pub states: &'a [f64],
     /// Demonstration of each sample.
     pub demonstration: Vec<u32>,
 }
 
 impl<'a> SampleIndex<'a> {
-    pub fn new(library: &'a MotionLibrary) -> Self {
+    pub fn new(library: &'a MotionLibrary, states: &'a [f64]) -> Self {
         let mut demonstration = Vec::with_capacity(library.sample_count());
         for j in 0..library.demonstration_count() {
             demonstration.extend(std::iter::repeat_n(j as u32, library.rows(j).len()));
         }
-        SampleIndex { library, demonstration }
+        SampleIndex { library, states, demonstration }
     }
 
     fn is_start(&self, i: u32) -> bool {
@@ -169,7 +171,7 @@ impl BinaryTree {
         let library = samples.library;
         let dim = self.dim;
         let dof = self.dof;
-        let x = &library.states;
+        let x = samples.states;
         let n = indices.len();
         let inv_n = 1.0 / n as f64;
 

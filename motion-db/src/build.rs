@@ -145,11 +145,11 @@ pub(crate) fn build(
         });
     }
     // The tree lives in the clustering state (velocities weighted by s); `Node` gives states back in rad
-    // and rad/s.
-    let library = &library.with_velocity_scale(parameters.velocity_scale_s);
+    // and rad/s. Only the states are copied (phases and torques are read from the library).
+    let states = library.clustering_states(parameters.velocity_scale_s);
     let dim = library.state_dimension();
     let delta = parameters.sampling_interval_s;
-    let samples = SampleIndex::new(library);
+    let samples = SampleIndex::new(library, &states);
     let mut tree = BinaryTree::new(library.dof, library.time_scales.len());
     let mut order: Vec<u32> = (0..n as u32).collect();
     tree.push_node(&samples, &order, 1, NONE, [f64::NEG_INFINITY, f64::INFINITY], delta);
@@ -193,7 +193,7 @@ pub(crate) fn build(
             let mean = tree.mean_state(id).to_vec();
             let indices = &mut order[range.clone()];
             let Some(split) = kmeans::two_means(
-                &library.states,
+                &states,
                 dim,
                 indices,
                 &mean,

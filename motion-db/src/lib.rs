@@ -225,8 +225,9 @@ impl MotionDatabase {
     /// `state` (rad, rad/s as eq. 16) in the clustering state: every velocity times
     /// [`BuildParameters::velocity_scale_s`].
     pub fn clustering_state(&self, state: &[f64]) -> Vec<f64> {
-        let s = self.parameters.velocity_scale_s;
-        state.iter().enumerate().map(|(i, &v)| if i % 2 == 1 { v * s } else { v }).collect()
+        let mut x = state.to_vec();
+        library::scale_velocities(&mut x, self.parameters.velocity_scale_s);
+        x
     }
 
     /// The inverse of [`MotionDatabase::clustering_state`] (exact for the default s = 2⁻³ s).

@@ -128,14 +128,12 @@ impl MotionLibrary {
         })
     }
 
-    /// A copy whose state vectors have every velocity multiplied by `scale` (the clustering state of
-    /// [`crate::BuildParameters::velocity_scale_s`]).
-    pub(crate) fn with_velocity_scale(&self, scale: f64) -> Self {
-        let mut scaled = self.clone();
-        for v in scaled.states.iter_mut().skip(1).step_by(2) {
-            *v *= scale;
-        }
-        scaled
+    /// The state vectors with every velocity multiplied by `scale` (the clustering state of
+    /// [`crate::BuildParameters::velocity_scale_s`]), n × 2d.
+    pub(crate) fn clustering_states(&self, scale: f64) -> Vec<f64> {
+        let mut states = self.states.clone();
+        scale_velocities(&mut states, scale);
+        states
     }
 
     /// Reserves room for `samples` more samples.
@@ -245,5 +243,12 @@ impl MotionLibrary {
     /// The sample matrix X (eq. 15), n × 2d row-major.
     pub fn states(&self) -> &[f64] {
         &self.states
+    }
+}
+
+/// Multiplies every velocity of interleaved `[q1, q̇1, …]` state vectors by `scale`.
+pub(crate) fn scale_velocities(states: &mut [f64], scale: f64) {
+    for v in states.iter_mut().skip(1).step_by(2) {
+        *v *= scale;
     }
 }
