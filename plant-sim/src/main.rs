@@ -61,7 +61,7 @@ struct HumanArgs {
 
 #[derive(Subcommand)]
 enum HumanAction {
-    /// Print a scenario of N reaching movements sharing corridors (TOML) on stdout.
+    /// Print a scenario of N reaching movements crossing on shared corridors (TOML) on stdout.
     Generate {
         /// Number of movements.
         #[arg(long)]
