@@ -159,7 +159,21 @@ impl Planner {
                         found = Some((l, path));
                         break;
                     }
-                    Some(why) => why,
+                    Some(why) => {
+                        // The most probable path (least Σ −log P_kl, eq. 18) crosses a node too wide, but
+                        // a less probable one through resolved nodes only can remain (in a build stopped
+                        // at `max_levels`: a demonstration's own movement beside another's unresolved
+                        // shortcut). Plan the most probable supported path, so that a refusal means the
+                        // level has none; the reason names the wide node of the most probable one.
+                        let resolved = |k: usize| level.node(k).mean_distance() <= threshold;
+                        match self.search.shortest_path_through(&level, start, goal, resolved) {
+                            Some(path) if path.nodes.len() >= 2 => {
+                                found = Some((l, path));
+                                break;
+                            }
+                            _ => why,
+                        }
+                    }
                 },
                 None => format!("level {l} has no path between their nodes"),
             };
@@ -247,7 +261,8 @@ impl Planner {
 /// not split. A node above it merges states the demonstrations keep apart (a coarse level's node spanning
 /// two corridors), so a path through it would join movements no demonstration joins. A path of one node is
 /// no movement at all (start and goal inside one node). Consecutive nodes need no test of their own: the
-/// search only follows transitions a demonstration made (eq. 18).
+/// search only follows transitions a demonstration made (eq. 18). A level whose most probable path fails
+/// on a wide node is searched again through the nodes that pass ([`Search::shortest_path_through`]).
 pub fn unsupported(level: &Level<'_>, path: &[usize], threshold: f64) -> Option<String> {
     let l = level.number();
     if path.len() < 2 {

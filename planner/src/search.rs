@@ -50,8 +50,21 @@ impl Search {
     /// The most probable path from `start` to `goal` (node indices of `level`), or `None` if the goal is
     /// unreachable. `start == goal` gives the one-node path of cost 0.
     pub fn shortest_path(&mut self, level: &Level<'_>, start: usize, goal: usize) -> Option<Path> {
+        self.shortest_path_through(level, start, goal, |_| true)
+    }
+
+    /// As [`Search::shortest_path`] over the subgraph of the nodes for which `pass` holds: the most
+    /// probable path all of whose nodes pass, or `None` if there is none (in particular if `start` or
+    /// `goal` does not pass).
+    pub fn shortest_path_through(
+        &mut self,
+        level: &Level<'_>,
+        start: usize,
+        goal: usize,
+        pass: impl Fn(usize) -> bool,
+    ) -> Option<Path> {
         let n = level.node_count();
-        if start >= n || goal >= n {
+        if start >= n || goal >= n || !pass(start) || !pass(goal) {
             return None;
         }
         self.dist.clear();
@@ -69,7 +82,7 @@ impl Search {
                 continue;
             }
             for t in level.transitions(node) {
-                if t.to == node || t.probability <= 0.0 {
+                if t.to == node || t.probability <= 0.0 || !pass(t.to) {
                     continue;
                 }
                 let c = cost - t.probability.ln();
