@@ -10,7 +10,7 @@ use primitives::{Cmp, Dmp, DmpConfig, InitialVelocity};
 use protocol::client::{DbClient, ExecutorClient};
 use protocol::msg::db::NewCmp;
 use protocol::msg::executor::{Controller, GainsError, RunRequest};
-use protocol::msg::learner::{KappaReport, LearnReport, LearnRequest, KEPT_RUNS};
+use protocol::msg::learner::{KappaReport, LearnReport, LearnRequest, KEPT_RUNS_BYTES};
 use protocol::msg::{kind, JobStatus};
 use protocol::query::QueryError;
 
@@ -124,10 +124,11 @@ pub async fn learn(
             kept.find(&req.cmp, &kinematic, kappa, &req.options).ok_or_else(|| {
                 LearnError::BadRequest(format!(
                     "no C_high run of {:?} at kappa = {kappa} with these options is kept to learn from again \
-                     (kept kappas of it: {:?}; the learner keeps the newest {KEPT_RUNS} runs while it runs); \
+                     (kept kappas of it: {:?}; the learner keeps the newest runs within {} MiB while it runs); \
                      learn without reuse_runs to run it",
                     req.cmp,
-                    kept.kappas_of(&req.cmp)
+                    kept.kappas_of(&req.cmp),
+                    KEPT_RUNS_BYTES >> 20
                 ))
             })?
         } else {

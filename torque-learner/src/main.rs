@@ -66,7 +66,7 @@ struct LearnArgs {
     #[arg(long, default_value_t = 300.0, value_name = "S")]
     run_limit: f64,
     /// Learn from the C_high runs the learner already made of this CMP at these κ with the same options
-    /// (it keeps the newest 16 while it runs) instead of running the robot again: e.g. `--target
+    /// (it keeps the newest within 256 MiB while it runs) instead of running the robot again: e.g. `--target
     /// low-gain-compensated --reuse-runs` after a default learn gives both torques from one set of runs.
     #[arg(long)]
     reuse_runs: bool,

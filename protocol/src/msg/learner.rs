@@ -71,16 +71,18 @@ pub struct LearnRequest {
     #[serde(default = "default_run_limit")]
     pub run_limit_s: f64,
     /// Learn from the C_high runs this learner already made of the CMP at these κ with the same options
-    /// and the same kinematic DMP (it keeps the newest [`KEPT_RUNS`] in memory), instead of running the
+    /// and the same kinematic DMP (it keeps the newest within [`KEPT_RUNS_BYTES`] in memory), instead of running the
     /// robot again: how one set of runs yields the torque of each [`Target`]. A κ without such a run fails
     /// the job with `bad_request`, naming it (default false).
     #[serde(default)]
     pub reuse_runs: bool,
 }
 
-/// C_high runs a learner keeps for [`LearnRequest::reuse_runs`] (the oldest dropped first). A run holds
-/// seven 7-joint signals at 1 kHz: 2.7 MB for a 7 s run (κ = 3 of a 2.3 s reach), ≤ 45 MB for all.
-pub const KEPT_RUNS: usize = 16;
+/// The memory the C_high runs a learner keeps for [`LearnRequest::reuse_runs`] may take [bytes] (the
+/// oldest dropped first). A run holds its samples at 1 kHz, 248 bytes a period for a 7-joint arm: 1.8 MB
+/// for κ = 3 of a 2.4 s reach, 3.6 MB for the three κ. 256 MiB keeps a 20-movement library at κ = 1, 2, 3
+/// (72 MB) whole, and ~70 movements of it.
+pub const KEPT_RUNS_BYTES: usize = 256 << 20;
 
 /// The paper's κ = 1, 2, 3.
 pub fn default_kappas() -> Vec<f64> {
