@@ -3,7 +3,6 @@
 //!
 //! `cargo bench -p planner --bench plan -- --output-format bencher`
 
-use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -19,15 +18,7 @@ fn planner(samples: usize) -> (Planner, Vec<String>) {
     let synthetic = SyntheticLibrary::reaching(samples);
     let demos = synthetic.generate();
     let db = MotionDatabase::build(&synthetic.library(), &BuildParameters::default()).unwrap();
-    let dim = 2 * synthetic.dof;
-    let mut ends = BTreeMap::new();
-    for d in &demos {
-        let n = d.states.len() / dim;
-        ends.insert(
-            d.name.clone(),
-            DemonstrationEnds { start: d.states[..dim].to_vec(), last: d.states[(n - 1) * dim..].to_vec() },
-        );
-    }
+    let ends = demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
     (Planner::new(db, ends, None), demos.iter().map(|d| d.name.clone()).collect())
 }
 

@@ -103,15 +103,7 @@ impl State {
             let cmp = Cmp::from_json(&rec.body.to_string()).map_err(|e| err("internal", e))?;
             let d = sample_cmp(name, &cmp, db.parameters().sampling_interval_s, &[])
                 .map_err(|e| err("internal", e))?;
-            let dim = db.state_dimension();
-            let n = d.states.len() / dim;
-            ends.insert(
-                name.clone(),
-                DemonstrationEnds {
-                    start: d.states[..dim].to_vec(),
-                    last: d.states[(n - 1) * dim..].to_vec(),
-                },
-            );
+            ends.insert(name.clone(), DemonstrationEnds::of(&d));
         }
         let limits =
             get_json::<(), RobotInfo>(&self.session, &self.keys.info(), None, Duration::from_millis(500))

@@ -4,7 +4,7 @@
 
 use std::collections::BTreeMap;
 
-use motion_db::{Level, MotionDatabase};
+use motion_db::{Demonstration, Level, MotionDatabase};
 use protocol::msg::planner::{Endpoint, LevelChoice, PathNode, Plan, PlanRequest, SequencePoint, Switch};
 
 use crate::search::Search;
@@ -50,6 +50,15 @@ impl PlanError {
 pub struct DemonstrationEnds {
     pub start: Vec<f64>,
     pub last: Vec<f64>,
+}
+
+impl DemonstrationEnds {
+    /// The first and last samples of `d`.
+    pub fn of(d: &Demonstration) -> Self {
+        let n = d.phases.len();
+        let dim = d.states.len() / n.max(1);
+        Self { start: d.states[..dim].to_vec(), last: d.states[(n.max(1) - 1) * dim..].to_vec() }
+    }
 }
 
 /// A loaded motion database and what planning needs besides it.
@@ -206,33 +215,41 @@ impl Planner {
             .collect();
         let (demonstrations, switches) = follow(&nodes, &req.from, &req.to);
 
-        // Eq. 19: (x̄_1, τ̄_1, 0), (x̄_i, τ̄_i, t_{i-1} + (t_d(i-1) + t_d(i)) / 2), exact endpoints.
+        // Eq. 19 — (x̄_i, τ̄_i) of every node of the path at the centre of its visit, t_i = t_{i-1} +
+        // (t_d(i-1) + t_d(i)) / 2 — between the exact ends: the start state at t = 0, where a demonstration
+        // enters the first node (t_1 = t_d(1) / 2), and the goal state where it leaves the last one (t_n +
+        // t_d(n) / 2), each with its node's mean torque. A path along one demonstration of the default
+        // scenario timed with its ends in place of the first and last means (at t_1 = 0) came out 2.10 s
+        // against the demonstration's 2.44 s, its start and end squeezed; timed so, 2.49 s.
         let kappas: Vec<(usize, f64)> = if req.all_kappas {
             self.db.time_scales().iter().copied().enumerate().collect()
         } else {
             vec![(kappa_index, self.db.time_scales()[kappa_index])]
         };
-        let mut sequence = Vec::with_capacity(nodes.len());
-        let mut t = 0.0;
+        let torques = |i: usize| -> Vec<Vec<f64>> {
+            let node = level.node(path.nodes[i]);
+            kappas.iter().map(|&(k, _)| node.mean_torque_at(k).to_vec()).collect()
+        };
+        let duration = |i: usize| level.node(path.nodes[i]).mean_duration_s_at(kappa_index);
+        let last = path.nodes.len() - 1;
+        let mut sequence = Vec::with_capacity(path.nodes.len() + 2);
+        sequence.push(SequencePoint { state: from_state.clone(), torques: torques(0), time_s: 0.0 });
+        let mut t = 0.5 * duration(0);
         for (i, &idx) in path.nodes.iter().enumerate() {
-            let node = level.node(idx);
             if i > 0 {
-                let prev = level.node(path.nodes[i - 1]);
-                t += 0.5 * (prev.mean_duration_s_at(kappa_index) + node.mean_duration_s_at(kappa_index));
+                t += 0.5 * (duration(i - 1) + duration(i));
             }
-            let state = if i == 0 {
-                from_state.clone()
-            } else if i + 1 == path.nodes.len() {
-                to_state.clone()
-            } else {
-                node.representative()
-            };
             sequence.push(SequencePoint {
-                state,
-                torques: kappas.iter().map(|&(k, _)| node.mean_torque_at(k).to_vec()).collect(),
+                state: level.node(idx).representative(),
+                torques: torques(i),
                 time_s: t,
             });
         }
+        sequence.push(SequencePoint {
+            state: to_state.clone(),
+            torques: torques(last),
+            time_s: t + 0.5 * duration(last),
+        });
         let kappa_values: Vec<f64> = kappas.iter().map(|&(_, k)| k).collect();
         let synthesized = synthesize(&sequence, req.kappa, &kappa_values)
             .map_err(|e| PlanError::Synthesis(e.to_string()))?;

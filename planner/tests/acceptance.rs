@@ -106,18 +106,8 @@ fn straight(name: &str, waypoints: &[Vec<f64>]) -> Demonstration {
 /// The planner over the database built (with `parameters`) from `demos`, each demonstration's ends being
 /// its own first and last samples.
 fn planner_with(demos: Vec<Demonstration>, parameters: &BuildParameters) -> Planner {
-    let ends: BTreeMap<String, DemonstrationEnds> = demos
-        .iter()
-        .map(|d| {
-            let dim = d.states.len() / d.phases.len();
-            let n = d.phases.len();
-            let ends = DemonstrationEnds {
-                start: d.states[..dim].to_vec(),
-                last: d.states[dim * (n - 1)..].to_vec(),
-            };
-            (d.name.clone(), ends)
-        })
-        .collect();
+    let ends: BTreeMap<String, DemonstrationEnds> =
+        demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
     let db = MotionDatabase::build(&MotionLibrary::new(demos).unwrap(), parameters).unwrap();
     Planner::new(db, ends, None)
 }

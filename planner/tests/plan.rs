@@ -52,15 +52,8 @@ fn planner() -> Planner {
         demonstration("b", &[[0.0, 0.6], [0.4, 0.0], [0.8, 0.0], [1.2, 0.6]]),
         demonstration("far", &[[3.0, 3.0], [4.0, 3.0]]),
     ];
-    let ends: BTreeMap<String, DemonstrationEnds> = demos
-        .iter()
-        .map(|d| {
-            let n = d.phases.len();
-            let ends =
-                DemonstrationEnds { start: d.states[..4].to_vec(), last: d.states[4 * (n - 1)..].to_vec() };
-            (d.name.clone(), ends)
-        })
-        .collect();
+    let ends: BTreeMap<String, DemonstrationEnds> =
+        demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
     let db = MotionDatabase::build(&MotionLibrary::new(demos).unwrap(), &BuildParameters::default()).unwrap();
     Planner::new(db, ends, Some(vec![(-5.0, 5.0); 2]))
 }
