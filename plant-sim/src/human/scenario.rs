@@ -233,10 +233,24 @@ impl Scenario {
     }
 }
 
-/// Generate a library of `movements` reaching movements for a robot with `limits`: they are grouped on
-/// ⌈movements / 3⌉ corridors (two via points each, placed at random in the middle of the workspace); each
-/// movement starts and ends at random on either side of its corridor, so movements of one corridor share
-/// their middle section (as the paper's Fig. 4 pair does) and the motion database can switch between them.
+/// The largest angle between a generated movement and its corridor [rad] (15°): two movements of one
+/// corridor then cross at up to ~21°, where their velocities (0.5-0.8 rad/s) differ by ≤ 0.3 rad/s, 0.036
+/// in the motion database's clustering state at its default velocity scale (0.125 s), below its split
+/// threshold 0.05, so that they can share the crossing's node.
+pub const MAX_CROSSING_ANGLE: f64 = 15.0 * std::f64::consts::PI / 180.0;
+/// How far a generated movement's pace departs from the nominal one (each segment's duration × [0.85, 1.15]).
+pub const PACE_VARIATION: f64 = 0.15;
+/// Mean joint-space speed of a generated movement's first and last segments [rad/s]: a quintic segment
+/// peaks at 1.875x its mean, 1.5 rad/s, inside the LWR 4+'s 1.7-2.3 rad/s joint speed limits.
+const OUTER_SPEED: f64 = 0.8;
+
+/// Generate a library of `movements` reaching movements for a robot with `limits`, as people teach them:
+/// ⌈movements / 3⌉ corridors (a midpoint and a direction, placed at random in the middle of the workspace,
+/// 0.3 rad long). Each movement crosses its corridor at the midpoint at its own angle (up to
+/// [`MAX_CROSSING_ANGLE`] off the corridor, toward a random perpendicular), so the movements of one corridor
+/// intersect there and run near each other around it without sharing a via point; each starts and ends at
+/// random on either side and has its own pace ([`PACE_VARIATION`]). The human's tremor, via-point jitter
+/// and speed variation are added at each demonstration. Seeded: the same arguments give the same library.
 pub fn generate(movements: usize, seed: u64, limits: &[JointLimits]) -> Result<Scenario, ScenarioError> {
     if movements == 0 {
         return err("--movements must be at least 1");
@@ -253,36 +267,56 @@ pub fn generate(movements: usize, seed: u64, limits: &[JointLimits]) -> Result<S
         })
         .collect();
     let clamp = |j: usize, x: f64| x.clamp(span[j].0, span[j].1);
-    let corridors: Vec<(Vec<f64>, Vec<f64>, Vec<f64>)> = (0..movements.div_ceil(3))
+    let unit = |v: Vec<f64>| -> Vec<f64> {
+        let norm = v.iter().map(|d| d * d).sum::<f64>().sqrt().max(1e-9);
+        v.iter().map(|d| d / norm).collect()
+    };
+    let corridors: Vec<(Vec<f64>, Vec<f64>)> = (0..movements.div_ceil(3))
         .map(|_| {
-            let c1: Vec<f64> = (0..dof).map(|j| rng.random_range(0.6 * span[j].0..0.6 * span[j].1)).collect();
-            let dir: Vec<f64> = (0..dof).map(|_| rng.random_range(-1.0..1.0)).collect();
-            let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt().max(1e-9);
-            let dir: Vec<f64> = dir.iter().map(|d| d / norm).collect();
-            let c2: Vec<f64> = (0..dof).map(|j| clamp(j, c1[j] + 0.3 * dir[j])).collect();
-            (c1, c2, dir)
+            let mid: Vec<f64> =
+                (0..dof).map(|j| rng.random_range(0.6 * span[j].0..0.6 * span[j].1)).collect();
+            let dir = unit((0..dof).map(|_| rng.random_range(-1.0..1.0)).collect());
+            (mid, dir)
         })
         .collect();
+    let round = |v: Vec<f64>| v.into_iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>();
+    let distance = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     let ms = (0..movements)
         .map(|i| {
-            let (c1, c2, dir) = &corridors[i % corridors.len()];
+            let (mid, corridor) = &corridors[i % corridors.len()];
+            // The movement's own direction: the corridor's turned by `angle` toward a random perpendicular.
+            let r: Vec<f64> = (0..dof).map(|_| rng.random_range(-1.0..1.0)).collect();
+            let along: f64 = r.iter().zip(corridor).map(|(a, b)| a * b).sum();
+            let perpendicular = unit(r.iter().zip(corridor).map(|(a, b)| a - along * b).collect());
+            let angle = rng.random_range(0.0..MAX_CROSSING_ANGLE);
+            let dir: Vec<f64> =
+                (0..dof).map(|j| angle.cos() * corridor[j] + angle.sin() * perpendicular[j]).collect();
+            let entry: Vec<f64> = (0..dof).map(|j| clamp(j, mid[j] - 0.15 * dir[j])).collect();
+            let exit: Vec<f64> = (0..dof).map(|j| clamp(j, mid[j] + 0.15 * dir[j])).collect();
             let reach = rng.random_range(0.4..0.8);
-            let start: Vec<f64> =
-                (0..dof).map(|j| clamp(j, c1[j] - reach * dir[j] + rng.random_range(-0.25..0.25))).collect();
-            let goal: Vec<f64> =
-                (0..dof).map(|j| clamp(j, c2[j] + reach * dir[j] + rng.random_range(-0.25..0.25))).collect();
-            let round = |v: Vec<f64>| v.into_iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>();
+            let start: Vec<f64> = (0..dof)
+                .map(|j| clamp(j, entry[j] - reach * dir[j] + rng.random_range(-0.25..0.25)))
+                .collect();
+            let goal: Vec<f64> = (0..dof)
+                .map(|j| clamp(j, exit[j] + reach * dir[j] + rng.random_range(-0.25..0.25)))
+                .collect();
+            let pace = 1.0 + rng.random_range(-PACE_VARIATION..PACE_VARIATION);
+            let outer = |a: &[f64], b: &[f64]| {
+                (pace * (distance(a, b) / OUTER_SPEED).max(0.6) * 100.0).round() / 100.0
+            };
+            let durations =
+                vec![outer(&start, &entry), (pace * 0.6 * 100.0).round() / 100.0, outer(&exit, &goal)];
             Movement {
                 name: format!("reach-{i:03}"),
-                points: vec![round(start), round(c1.clone()), round(c2.clone()), round(goal)],
-                durations: vec![0.9, 0.6, 0.9],
+                points: vec![round(start), round(entry), round(exit), round(goal)],
+                durations,
             }
         })
         .collect();
     Ok(Scenario {
         name: format!("generated-{movements}-seed-{seed}"),
         description: format!(
-            "{movements} reaching movements on {} shared corridors (plant-sim human generate --movements {movements} --seed {seed})",
+            "{movements} reaching movements crossing on {} corridors (plant-sim human generate --movements {movements} --seed {seed})",
             corridors.len()
         ),
         human: HumanParams::default(),
@@ -302,14 +336,23 @@ mod tests {
     fn the_default_scenario_parses_and_stays_inside_the_limits() {
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenarios/default.toml");
         let s = Scenario::load(&path).unwrap();
-        assert_eq!(s.movements.len(), 2);
+        assert_eq!(s.movements.len(), 6);
         for m in &s.movements {
             check_movement(m, Some(&lwr_limits()), 0.1).unwrap();
             assert!((2.0..=3.0).contains(&m.duration()), "{}: {} s", m.name, m.duration());
         }
-        // The two share their middle section.
+        // Task1 and Task2 share their middle section (the paper's Fig. 4 pair). The others cross it or run
+        // beside it without sharing a via point, but for the way back, which passes the same corridor
+        // the other way: its via points are the pair's, in reverse order.
         let (a, b) = (&s.movements[0], &s.movements[1]);
         assert_eq!(a.points[1..3], b.points[1..3]);
+        let backwards: Vec<Vec<f64>> = a.points[1..3].iter().rev().cloned().collect();
+        for (i, m) in s.movements.iter().enumerate().skip(2) {
+            for o in &s.movements[..i] {
+                let shared = m.points.iter().any(|p| o.points.contains(p));
+                assert!(!shared || m.points[1..3] == backwards[..], "{} and {}", m.name, o.name);
+            }
+        }
     }
 
     #[test]
@@ -321,8 +364,23 @@ mod tests {
         for m in &back.movements {
             check_movement(m, Some(&lwr_limits()), 0.1).unwrap();
         }
-        // Movements 0 and 4 (10 movements on 4 corridors) share a corridor.
-        assert_eq!(back.movements[0].points[1], back.movements[4].points[1]);
+        // Movements 0 and 4 (10 movements on 4 corridors) cross their corridor's midpoint at different
+        // angles: no shared via point, entry and exit on either side of the same midpoint, and an angle
+        // between them of at most twice the largest crossing angle.
+        let (a, b) = (&back.movements[0], &back.movements[4]);
+        assert_ne!(a.points[1], b.points[1]);
+        let mid = |m: &Movement| -> Vec<f64> {
+            m.points[1].iter().zip(&m.points[2]).map(|(x, y)| 0.5 * (x + y)).collect()
+        };
+        let gap: f64 = mid(a).iter().zip(mid(b)).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
+        assert!(gap < 5e-4, "midpoints {gap} rad apart");
+        let dir =
+            |m: &Movement| -> Vec<f64> { m.points[2].iter().zip(&m.points[1]).map(|(x, y)| x - y).collect() };
+        let (da, db) = (dir(a), dir(b));
+        let dot: f64 = da.iter().zip(&db).map(|(x, y)| x * y).sum();
+        let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let angle = (dot / (norm(&da) * norm(&db))).clamp(-1.0, 1.0).acos();
+        assert!(angle > 1e-3 && angle <= 2.0 * MAX_CROSSING_ANGLE + 1e-3, "crossing at {angle} rad");
         assert_eq!(generate(10, 3, &lwr_limits()).unwrap(), s, "seeded");
     }
 
