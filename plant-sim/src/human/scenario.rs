@@ -246,7 +246,7 @@ const OUTER_SPEED: f64 = 0.8;
 
 /// Generate a library of `movements` reaching movements for a robot with `limits`, as people teach them:
 /// ⌈movements / 3⌉ corridors (a midpoint and a direction, placed at random in the middle of the workspace,
-/// 0.3 rad long). Each movement crosses its corridor at the midpoint at its own angle (up to
+/// 0.3 rad long), movements 3k, 3k + 1 and 3k + 2 on corridor k. Each movement crosses its corridor at the midpoint at its own angle (up to
 /// [`MAX_CROSSING_ANGLE`] off the corridor, toward a random perpendicular), so the movements of one corridor
 /// intersect there and run near each other around it without sharing a via point; each starts and ends at
 /// random on either side and has its own pace ([`PACE_VARIATION`]). The human's tremor, via-point jitter
@@ -283,7 +283,9 @@ pub fn generate(movements: usize, seed: u64, limits: &[JointLimits]) -> Result<S
     let distance = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt();
     let ms = (0..movements)
         .map(|i| {
-            let (mid, corridor) = &corridors[i % corridors.len()];
+            // Three movements to a corridor, in order: the first two cross as the paper's Fig. 4 pair
+            // (Task1 and Task2 of `reach paper`).
+            let (mid, corridor) = &corridors[i / 3];
             // The movement's own direction: the corridor's turned by `angle` toward a random perpendicular.
             let r: Vec<f64> = (0..dof).map(|_| rng.random_range(-1.0..1.0)).collect();
             let along: f64 = r.iter().zip(corridor).map(|(a, b)| a * b).sum();
@@ -364,10 +366,10 @@ mod tests {
         for m in &back.movements {
             check_movement(m, Some(&lwr_limits()), 0.1).unwrap();
         }
-        // Movements 0 and 4 (10 movements on 4 corridors) cross their corridor's midpoint at different
-        // angles: no shared via point, entry and exit on either side of the same midpoint, and an angle
-        // between them of at most twice the largest crossing angle.
-        let (a, b) = (&back.movements[0], &back.movements[4]);
+        // Movements 0 and 1 (Task1 and Task2) cross their corridor's midpoint at different angles: no
+        // shared via point, entry and exit on either side of the same midpoint, and an angle between them
+        // of at most twice the largest crossing angle.
+        let (a, b) = (&back.movements[0], &back.movements[1]);
         assert_ne!(a.points[1], b.points[1]);
         let mid = |m: &Movement| -> Vec<f64> {
             m.points[1].iter().zip(&m.points[2]).map(|(x, y)| 0.5 * (x + y)).collect()
