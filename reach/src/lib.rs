@@ -4,13 +4,15 @@
 //!   alive, stop);
 //! - [`world`]: every stage of reach running on this machine;
 //! - [`experiment`]: teach, learn, run — the steps of the paper, over zenoh;
-//! - [`paper`]: the whole experiment and its report ([`report`]: Table I; [`record`]: the traffic);
+//! - [`paper`]: the whole experiment and its report ([`report`]: Table I; [`record`]: the traffic;
+//!   [`library`]: every pair of the library synthesized, and configurations drawn near it);
 //! - [`router`]: a zenoh router for stages on several machines;
 //! - [`error`]: the crate's one error type.
 
 pub mod error;
 pub mod experiment;
 pub mod figures;
+pub mod library;
 pub mod paper;
 pub mod record;
 pub mod report;

@@ -80,16 +80,22 @@ enum Command {
     /// learner, planner) and keep them running until Ctrl-C.
     Up(WorldArgs),
     /// The paper's experiment: teach → learn torques at κ = 1, 2, 3 → Table I's upper half → motion
-    /// database → plan Task12 and Task21 → execute them at every κ → report.
+    /// database → plan Task12 and Task21 → execute them at every κ → the whole library (every ordered pair
+    /// of demonstrations synthesized and run at every κ, configurations drawn near it) → report.
     Paper {
         #[command(flatten)]
         world: WorldArgs,
         /// Where the report goes (Table I as CSV and markdown beside the paper's values).
         #[arg(long, default_value = "reach-report", value_name = "DIR")]
         out: PathBuf,
-        /// The teaching scenario (its first two movements are Task1 and Task2).
+        /// The teaching scenario: every movement is taught and joins the library; its first two are
+        /// Task1 and Task2 (default: scenarios/default.toml, six movements).
         #[arg(long, value_name = "FILE")]
         scenario: Option<PathBuf>,
+        /// Teach only these movements of the scenario, in this order (the first two are Task1 and Task2),
+        /// e.g. `reach-a,reach-b` for the paper's two alone; default: every movement.
+        #[arg(long, value_delimiter = ',', value_name = "NAME")]
+        movements: Option<Vec<String>>,
         /// Time multipliers κ.
         #[arg(long, value_delimiter = ',', default_value = "1,2,3", value_name = "K")]
         kappa: Vec<f64>,
@@ -104,6 +110,13 @@ enum Command {
             value_name = "METHOD"
         )]
         feedforward: Vec<protocol::msg::learner::Target>,
+        /// How many start/goal configurations drawn near the library are planned and run at κ = 1
+        /// (`configurations.csv`; 0: none).
+        #[arg(long, default_value_t = reach::paper::DEFAULT_CONFIGURATIONS, value_name = "N")]
+        configurations: usize,
+        /// Seeds the draw of those configurations.
+        #[arg(long, default_value_t = 1, value_name = "SEED")]
+        seed: u64,
     },
     /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
     /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens).
@@ -311,7 +324,16 @@ async fn main() -> anyhow::Result<()> {
             router.session.close().await.map_err(|e| anyhow::anyhow!("closing the router: {e}"))?;
             Ok(())
         }
-        Command::Paper { world: args, out, scenario, kappa, feedforward } => {
+        Command::Paper {
+            world: args,
+            out,
+            scenario,
+            movements,
+            kappa,
+            feedforward,
+            configurations,
+            seed,
+        } => {
             let scenario = scenario.unwrap_or_else(|| {
                 let local = PathBuf::from("scenarios/default.toml");
                 if local.exists() {
@@ -333,10 +355,13 @@ async fn main() -> anyhow::Result<()> {
             let t = std::time::Instant::now();
             let options = PaperOptions {
                 scenario,
+                movements,
                 kappas: kappa,
                 out: out.clone(),
                 feedforward,
                 plant_config: args.plant.clone(),
+                configurations,
+                seed,
             };
             let bar = ProgressLine::new();
             let (result, files) = run_and_report(&world, &options, |p| bar.step(p)).await?;

@@ -1,15 +1,20 @@
-//! `reach paper`: the paper's experiment end to end over the running stages — teach the scenario's first
-//! two movements (Task1, Task2), run them with C_high and C_low, then for each feed-forward torque (the
-//! paper's commanded one and our compensated one, learned from the same C_high runs) learn their torques
-//! at every κ, run them with C_low + τ_ff (Table I's upper half), build the motion database, plan Task12
-//! and Task21 and execute them with C_low + τ_ff at every κ (the lower half), and check the targets.
+//! `reach paper`: the paper's experiment end to end over the running stages — teach every movement of the
+//! scenario (its first two are Task1 and Task2), run Task1 and Task2 with C_high and C_low, then for each
+//! feed-forward torque (the paper's commanded one and our compensated one, learned from the same C_high
+//! runs) learn every movement's torques at every κ, run Task1 and Task2 with C_low + τ_ff (Table I's upper
+//! half), build the motion database from the whole library, plan Task12 and Task21 and execute them with
+//! C_low + τ_ff at every κ (the lower half), and check the targets. With the last torque, the library part
+//! ([`crate::library`]): every other demonstration run at every κ, every ordered pair of demonstrations
+//! synthesized and run at every κ, and start/goal configurations drawn near the library.
 
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::time::Duration;
 
 use protocol::client::{DbClient, ExecutorClient, LearnerClient, PlannerClient};
 use protocol::msg::db::{BuildRequest, BuildStatus};
 use protocol::msg::executor::{Controller, RunJob, RunOptions, RunSamples};
+use protocol::msg::kind;
 use protocol::msg::learner::{LearnRequest, Target};
 use protocol::msg::planner::{Endpoint, LevelChoice, PlanReply, PlanRequest};
 use protocol::msg::robot::RobotInfo;
@@ -19,6 +24,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::experiment::{completed, learn, run, teach};
 use crate::figures::{self, JointPath, PaperFigures, PathKind, Series, TaskRuns, TimeAxis};
+use crate::library::{self, Library, LibraryResult};
 use crate::record::{record, RecordReport};
 use crate::report::Row;
 use crate::world::World;
@@ -27,6 +33,9 @@ use crate::world::World;
 #[derive(Clone, Debug)]
 pub struct PaperOptions {
     pub scenario: PathBuf,
+    /// The scenario's movements to teach, in this order (the first two are Task1 and Task2); `None`: all
+    /// of them in the file's order.
+    pub movements: Option<Vec<String>>,
     pub kappas: Vec<f64>,
     pub out: PathBuf,
     /// The torques learned from the one set of C_high runs and fed forward in the C_low + τ_ff rows, in
@@ -34,7 +43,14 @@ pub struct PaperOptions {
     pub feedforward: Vec<Target>,
     /// The plant configuration the simulator was started with (`None`: its defaults).
     pub plant_config: Option<PathBuf>,
+    /// How many start/goal configurations drawn near the library are planned and run at κ = 1.
+    pub configurations: usize,
+    /// Seeds the draw of those configurations.
+    pub seed: u64,
 }
+
+/// The default of `--configurations`.
+pub const DEFAULT_CONFIGURATIONS: usize = 6;
 
 /// The default of `--feedforward`: ours, then the paper's, so that the store ends with the learner's
 /// default (the paper's commanded torque).
@@ -74,12 +90,17 @@ pub struct PaperResult {
     /// Each method's plans of Task12 and Task21 (the same kinematics: the database is rebuilt from the
     /// same demonstrations with the other torques).
     pub plans: Vec<(String, Target, PlanReply)>,
+    /// Task12 or Task21 of a method without a path (the planner's reason): a library whose first two
+    /// movements share nothing.
+    pub unplanned: Vec<(String, Target, String)>,
     /// The runs of Figs. 3-6: the demonstrated movements with every controller at κ = 1, the synthesized
     /// ones with C_low + τ_ff at every κ.
     pub traces: Vec<Trace>,
     pub repeat: Repeat,
     /// The robot keys were served by `fri-bridge` with plant-sim as the KUKA controller behind it.
     pub behind_fri: bool,
+    /// Every pair of the library and the configurations drawn near it, with the last torque.
+    pub library: LibraryResult,
 }
 
 /// One row of Table I run a second time at the end of the experiment.
@@ -129,10 +150,12 @@ fn row_order(r: &Row) -> (usize, usize, usize, u64) {
 
 /// Run the experiment on `world`; `progress` is told each step as it starts.
 ///
-/// Teach Task1 and Task2; run each with C_high and C_low at κ = 1; then for each method of
-/// `o.feedforward`: learn both movements' torques at every κ (the first method runs the C_high runs,
-/// the others learn again from the same runs), run them with C_low + τ_ff at every κ, build the motion
-/// database, plan Task12 and Task21 and run them with C_low + τ_ff at every κ.
+/// Teach every movement; run Task1 and Task2 with C_high and C_low at κ = 1; then for each method of
+/// `o.feedforward`: learn every movement's torques at every κ (the first method runs the C_high runs, the
+/// others learn again from the same runs), run Task1 and Task2 with C_low + τ_ff at every κ, build the
+/// motion database, plan Task12 and Task21 and run them with C_low + τ_ff at every κ. The last method's
+/// database is the library's: every other demonstration runs at every κ, every other ordered pair is
+/// synthesized and run at every κ, and `o.configurations` drawn configurations are planned and run.
 pub async fn run_paper(
     world: &World,
     o: &PaperOptions,
@@ -142,25 +165,40 @@ pub async fn run_paper(
         path: o.scenario.clone(),
         reason: "the path is not UTF-8".into(),
     })?;
-    if o.feedforward.is_empty() {
+    let Some(&last) = o.feedforward.last() else {
         return Err(Error::failed("reach paper", "no feed-forward method to run (give --feedforward)"));
-    }
-    let movements = crate::scenario::movements(&o.scenario)?;
-    if movements.len() < 2 {
+    };
+    let all = crate::scenario::select(crate::scenario::movements(&o.scenario)?, o.movements.as_deref())
+        .map_err(|reason| Error::Scenario { path: o.scenario.clone(), reason })?;
+    if all.len() < 2 {
         return Err(Error::Scenario {
             path: o.scenario.clone(),
-            reason: format!("it has {} movements; the experiment needs two", movements.len()),
+            reason: format!("it has {} movements; the experiment needs two", all.len()),
         });
     }
-    let movements = &movements[..2];
+    let movements = &all[..2];
     let tasks = ["Task1", "Task2"];
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let learner = LearnerClient::new(&world.session, &world.keys);
     let planner = PlannerClient::new(&world.session, &world.keys);
     let db = DbClient::new(&world.session, &world.keys);
     let opts = RunOptions::default();
-    let nk = o.kappas.len();
-    let steps = 2 + 2 * 2 + o.feedforward.len() * (2 + 2 * nk + 1 + 2 * (1 + nk)) + 1;
+    // The library's runs put the simulated arm at each start instead of approaching it (no approach
+    // between pairs): the learner's C_high runs do the same.
+    let lib = Library {
+        executor: &exec,
+        planner: &planner,
+        kappas: &o.kappas,
+        options: RunOptions { reset_to_start: true, ..RunOptions::default() },
+    };
+    let (n, nk, nm) = (all.len(), o.kappas.len(), o.feedforward.len());
+    let steps = n
+        + 2 * 2
+        + nm * (n + 2 * nk + 1 + 2 * (1 + nk))
+        + (n - 2) * nk
+        + (n * (n - 1) - 2)
+        + o.configurations
+        + 1;
     let mut step = 0;
     let mut tell = |what: String| {
         step += 1;
@@ -172,13 +210,14 @@ pub async fn run_paper(
             traces.push(Trace { task: task.into(), synthesized, controller, feedforward, kappa, samples });
         }
     };
-    for m in movements {
-        tell(format!("teaching {} (simulated human guiding the arm)", m.name));
+    for (i, m) in all.iter().enumerate() {
+        tell(format!("teaching {} ({} of {n}; simulated human guiding the arm)", m.name, i + 1));
         teach(&world.session, &world.keys, scenario, &m.name, &m.start).await?;
     }
     let mut rows = Vec::new();
     let mut checks = Vec::new();
     let mut plans = Vec::new();
+    let mut unplanned = Vec::new();
     let mut high_low = Vec::new();
     for (m, task) in movements.iter().zip(tasks) {
         let mut sums = [0.0; 2];
@@ -205,9 +244,15 @@ pub async fn run_paper(
         high_low.push(sums);
     }
     let c = Controller::LowWithFeedForward;
+    // The last method's Σ of every demonstration per κ (name, κ's bits), its κ = 1 desired paths, and
+    // its Task12 and Task21 (plan, Σ per κ) by (from, to): the library's references and reused rows.
+    let mut demo_sums: BTreeMap<(String, u64), f64> = BTreeMap::new();
+    let mut demo_paths: BTreeMap<String, JointPath> = BTreeMap::new();
+    let mut done: BTreeMap<(usize, usize), (PlanReply, Vec<f64>)> = BTreeMap::new();
     for (mi, &method) in o.feedforward.iter().enumerate() {
         let label = method.label();
-        for m in movements {
+        let library_method = mi + 1 == nm;
+        for m in &all {
             tell(if mi == 0 {
                 format!("learning the {label} torques of {} at κ = {:?} (C_high runs)", m.name, o.kappas)
             } else {
@@ -227,8 +272,19 @@ pub async fn run_paper(
             for &kappa in &o.kappas {
                 tell(format!("{task} ({}) with C_low+tau_ff ({label}) at κ = {kappa}", m.name));
                 let mut job = completed(run(&exec, &m.name, kappa, c, &opts, kappa == 1.0).await?)?;
+                if library_method && kappa == 1.0 {
+                    if let Some(samples) = &job.samples {
+                        demo_paths.insert(
+                            m.name.clone(),
+                            JointPath::desired(&m.name, PathKind::Demonstrated, samples),
+                        );
+                    }
+                }
                 keep(task, false, c, Some(method), kappa, &mut job);
                 let t = tracking(&mut job, task)?;
+                if library_method {
+                    demo_sums.insert((m.name.clone(), kappa.to_bits()), t.sum_mean);
+                }
                 if kappa == 1.0 {
                     demonstrated.push(t.sum_mean);
                     checks.push(Check {
@@ -241,7 +297,24 @@ pub async fn run_paper(
                 rows.push(Row::new(task, c, Some(method), kappa, t));
             }
         }
-        tell(format!("building the motion database ({label} torques)"));
+        if library_method {
+            for m in &all[2..] {
+                for &kappa in &o.kappas {
+                    tell(format!("{} with C_low+tau_ff ({label}) at κ = {kappa} (the library)", m.name));
+                    let mut job =
+                        completed(run(&exec, &m.name, kappa, c, &lib.options, kappa == 1.0).await?)?;
+                    if let Some(samples) = &job.samples {
+                        demo_paths.insert(
+                            m.name.clone(),
+                            JointPath::desired(&m.name, PathKind::Demonstrated, samples),
+                        );
+                    }
+                    demo_sums
+                        .insert((m.name.clone(), kappa.to_bits()), tracking(&mut job, &m.name)?.sum_mean);
+                }
+            }
+        }
+        tell(format!("building the motion database ({label} torques, {n} demonstrations)"));
         let build = db
             .build_and_wait(&BuildRequest::default(), Duration::from_secs(600))
             .await
@@ -250,9 +323,8 @@ pub async fn run_paper(
             return Err(Error::failed("building the motion database", build.error.unwrap_or_default()));
         }
         let reference = demonstrated.iter().sum::<f64>() / demonstrated.len().max(1) as f64;
-        for (task, from, to) in
-            [("Task12", &movements[0], &movements[1]), ("Task21", &movements[1], &movements[0])]
-        {
+        for (task, (i, j)) in [("Task12", (0, 1)), ("Task21", (1, 0))] {
+            let (from, to) = (&movements[i], &movements[j]);
             tell(format!("planning {task} ({label} torques): start of {} → end of {}", from.name, to.name));
             let req = PlanRequest {
                 from: Endpoint::Start(from.name.clone()),
@@ -263,7 +335,26 @@ pub async fn run_paper(
                 name: Some(task.to_lowercase()),
                 store: true,
             };
-            let reply = planner.plan(&req).await.map_err(Error::query(format!("planning {task}")))?;
+            let reply = match planner.plan(&req).await {
+                Ok(reply) => reply,
+                // A library whose first two movements share nothing: Table I's synthesized rows are
+                // missing and say why; the rest of the experiment goes on.
+                Err(e) if e.remote().is_some_and(|r| r.kind == kind::NO_PATH) => {
+                    let why = e.remote().map(|r| r.error.clone()).unwrap_or_default();
+                    checks.push(Check {
+                        what: format!("{task}: planned ({label})"),
+                        value: f64::NAN,
+                        bound: "a path".into(),
+                        ok: false,
+                    });
+                    for &kappa in &o.kappas {
+                        tell(format!("{task} with C_low+tau_ff ({label}) at κ = {kappa}: not run (no path)"));
+                    }
+                    unplanned.push((task.to_string(), method, why));
+                    continue;
+                }
+                Err(e) => return Err(Error::query(format!("planning {task}"))(e)),
+            };
             let mut sums = Vec::new();
             for &kappa in &o.kappas {
                 tell(format!("{task} with C_low+tau_ff ({label}) at κ = {kappa}"));
@@ -289,12 +380,57 @@ pub async fn run_paper(
                 bound: "≤ 1.5".into(),
                 ok: worst <= 1.5 * least,
             });
+            if library_method {
+                done.insert((i, j), (reply.clone(), sums));
+            }
             plans.push((task.to_string(), method, reply));
         }
     }
+    // The library: every ordered pair with the last method's database (Table I's two reused), then the
+    // configurations drawn near it.
+    let mut library = LibraryResult {
+        method: last.label().into(),
+        demonstrations: all.iter().map(|m| m.name.clone()).collect(),
+        kappas: o.kappas.clone(),
+        demonstrated_paths: all.iter().filter_map(|m| demo_paths.remove(&m.name)).collect(),
+        ..LibraryResult::default()
+    };
+    for (task, (i, j)) in [("Task12", (0, 1)), ("Task21", (1, 0))] {
+        let trace = traces.iter().find(|t| t.task == task && t.feedforward == Some(last) && t.kappa == 1.0);
+        if let (Some(t), Some((reply, _))) = (trace, done.get(&(i, j))) {
+            let label = format!("{} → {} ({task})", all[i].name, all[j].name);
+            library.synthesized_paths.push(library::synthesized_path(label, reply, &t.samples));
+        }
+    }
+    let mut drawn_from: BTreeSet<usize> = [0, 1].into();
+    let mut pair = 0;
+    for i in 0..n {
+        for j in (0..n).filter(|&j| j != i) {
+            pair += 1;
+            let (from, to) = (&all[i].name, &all[j].name);
+            let reused = done.get(&(i, j)).map(|(reply, sums)| (reply, sums.as_slice()));
+            if reused.is_none() {
+                tell(format!(
+                    "synthesizing {from} → {to} (pair {pair} of {}) and running it at κ = {:?}",
+                    n * (n - 1),
+                    o.kappas
+                ));
+            }
+            let draw =
+                library.synthesized_paths.len() < library::DRAWN_SYNTHESIZED && !drawn_from.contains(&i);
+            let (pair_rows, path) = lib.pair(from, to, &demo_sums, reused, draw).await?;
+            if let Some(path) = path {
+                drawn_from.insert(i);
+                library.synthesized_paths.push(path);
+            }
+            library.pairs.extend(pair_rows);
+        }
+    }
+    library.configurations = lib
+        .configurations(o.configurations, o.seed, &library.demonstrated_paths, &demo_sums, &mut tell)
+        .await?;
     // The same row once more, at the end: how far the simulated arm repeats itself over the experiment
     // (friction drift, sensor noise) — the scale on which two rows' difference means anything.
-    let last = *o.feedforward.last().expect("checked non-empty");
     tell(format!("Task1 ({}) with C_low+tau_ff ({}) at κ = 1 again", movements[0].name, last.label()));
     let mut job = completed(run(&exec, &movements[0].name, 1.0, c, &opts, false).await?)?;
     let again = tracking(&mut job, "Task1")?.sum_mean;
@@ -309,9 +445,11 @@ pub async fn run_paper(
         feedforward: o.feedforward.clone(),
         checks,
         plans,
+        unplanned,
         traces,
         repeat,
         behind_fri: world.bridge.is_some(),
+        library,
     })
 }
 
@@ -350,12 +488,29 @@ pub async fn run_and_report(
     let (recorded, result) = tokio::join!(recording, experiment);
     let result = result?;
     let traffic = recorded?;
-    let text = format!("{}\n{}", summary(&result), method_and_departures(&result));
+    let text = format!(
+        "{}\n{}\n{}",
+        summary(&result),
+        library::summary(&result.library),
+        method_and_departures(&result)
+    );
     let mut files = crate::report::write(&o.out, &result.rows, &text).map_err(|source| Error::Io {
         what: "writing the report to",
         path: o.out.clone(),
         source,
     })?;
+    for (name, text) in [
+        ("synthesis.csv", library::synthesis_csv(&result.library.pairs)),
+        ("configurations.csv", library::configurations_csv(&result.library.configurations)),
+    ] {
+        let path = o.out.join(name);
+        std::fs::write(&path, text).map_err(|source| Error::Io {
+            what: "writing the report to",
+            path: path.clone(),
+            source,
+        })?;
+        files.push(path);
+    }
     files.push(write_plant_config(&o.out, o.plant_config.as_deref())?);
     // The figures draw the robot the experiment ran on: the URDF its info serves.
     let info: RobotInfo =
@@ -364,6 +519,11 @@ pub async fn run_and_report(
             .map_err(Error::query("the robot's info (for the figures' kinematics)"))?;
     let model = robot_model::RobotModel::from_urdf_str(&info.urdf)?;
     files.extend(figures::write_paper_figures(&o.out, &model, &paper_figures(&result.traces))?);
+    let fig = o.out.join("fig_library.png");
+    let lib = &result.library;
+    let drawn = lib.demonstrated_paths.len().min(library::DRAWN_DEMONSTRATED);
+    figures::library_figure(&fig, &model, &lib.demonstrated_paths[..drawn], &lib.synthesized_paths)?;
+    files.push(fig);
     files.push(traffic.path.clone());
     Ok((result, ReportFiles { dir: o.out.clone(), files, traffic }))
 }
@@ -693,6 +853,9 @@ pub fn summary(result: &PaperResult) -> String {
             p.switches.iter().map(|w| format!("{} → {} at node {}", w.from, w.to, w.at)).collect::<Vec<_>>().join(", "),
             p.synthesized.duration_s
         );
+    }
+    for (task, method, why) in &result.unplanned {
+        s += &format!("- {task} ({} torques): not planned: {why}\n", method.label());
     }
     s
 }

@@ -39,3 +39,45 @@ pub fn movements(path: &Path) -> Result<Vec<Endpoints>> {
         })
         .collect()
 }
+
+/// The movements named in `names`, in that order (`None`: all of them); an unknown or repeated name is
+/// an error that lists the scenario's movements.
+pub fn select(all: Vec<Endpoints>, names: Option<&[String]>) -> std::result::Result<Vec<Endpoints>, String> {
+    let Some(names) = names else {
+        return Ok(all);
+    };
+    let known = || all.iter().map(|m| m.name.as_str()).collect::<Vec<_>>().join(", ");
+    let mut out: Vec<Endpoints> = Vec::with_capacity(names.len());
+    for n in names {
+        if out.iter().any(|m| &m.name == n) {
+            return Err(format!("movement {n:?} is named twice"));
+        }
+        match all.iter().find(|m| &m.name == n) {
+            Some(m) => out.push(m.clone()),
+            None => return Err(format!("it has no movement {n:?} (it has {})", known())),
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn endpoints(names: &[&str]) -> Vec<Endpoints> {
+        names.iter().map(|n| Endpoints { name: n.to_string(), start: vec![0.0], goal: vec![1.0] }).collect()
+    }
+
+    #[test]
+    fn a_selection_keeps_its_order_and_names_what_is_unknown() {
+        let all = endpoints(&["a", "b", "c"]);
+        let names = |v: Vec<Endpoints>| v.into_iter().map(|m| m.name).collect::<Vec<_>>();
+        assert_eq!(names(select(all.clone(), None).unwrap()), ["a", "b", "c"]);
+        let pick = vec!["c".to_string(), "a".to_string()];
+        assert_eq!(names(select(all.clone(), Some(&pick)).unwrap()), ["c", "a"]);
+        let e = select(all.clone(), Some(&["x".to_string()])).unwrap_err();
+        assert!(e.contains("no movement \"x\" (it has a, b, c)"), "{e}");
+        let e = select(all, Some(&["a".to_string(), "a".to_string()])).unwrap_err();
+        assert!(e.contains("named twice"), "{e}");
+    }
+}

@@ -44,7 +44,8 @@ fn deflection(a: &RunSamples, b: &RunSamples) -> Vec<f64> {
 async fn table_one_upper_half_compliance_recording_and_errors() {
     let (mut world, data) = support::world(&[]).await;
     let scenario = workspace_root().join("scenarios/default.toml");
-    let movements = reach::scenario::movements(&scenario).unwrap();
+    // Task1 and Task2: the scenario's first two movements (the rest of the library is `reach paper`'s).
+    let movements = reach::scenario::movements(&scenario).unwrap()[..2].to_vec();
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let learner = LearnerClient::new(&world.session, &world.keys);
     let db = DbClient::new(&world.session, &world.keys);

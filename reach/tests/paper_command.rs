@@ -1,5 +1,7 @@
 //! `reach paper` as a user runs it: the binary starts every stage, runs the experiment and writes the
 //! report; Table I's CSV has the paper's columns and labels, and the upper half meets the ratios.
+//! Sized for the suite: four of the default scenario's six movements (the Fig. 4 pair, the crossing and one
+//! way back) and two drawn configurations.
 
 use std::process::Command;
 
@@ -21,6 +23,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         ])
         .args(["--listen", "tcp/127.0.0.1:0"])
         .args(["--plant", plant.to_str().unwrap()])
+        .args(["--movements", "reach-a,reach-b,reach-c,reach-e", "--configurations", "2"])
         .args(["--rerun", dir.path().join("paper.rrd").to_str().unwrap()])
         .current_dir(&root)
         .env("RUST_LOG", "warn")
@@ -102,10 +105,46 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         "{md}"
     );
 
-    // Figs. 3-6 as PNG files that decode (their content is tested in reach::figures).
-    for fig in
-        ["fig3_controllers.png", "fig4_task_space.png", "fig5_task_space_planes.png", "fig6_synthesized.png"]
-    {
+    // The library: every ordered pair of the four, at every κ where it was found. a, b and c join (the
+    // corridor a and b share, crossed by c): found with a switch, each at one level over its κ rows. e
+    // passes the corridor the other way: nothing it shares with them, so every pair with it is no_path.
+    let synthesis = std::fs::read_to_string(out.join("synthesis.csv")).unwrap();
+    eprintln!("{synthesis}");
+    let mut lines = synthesis.lines();
+    assert_eq!(lines.next(), Some(reach::library::SYNTHESIS_HEADER));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    let joined = ["reach-a", "reach-b", "reach-c"];
+    for from in ["reach-a", "reach-b", "reach-c", "reach-e"] {
+        for to in ["reach-a", "reach-b", "reach-c", "reach-e"].into_iter().filter(|&t| t != from) {
+            let pair: Vec<&Vec<&str>> = rows.iter().filter(|r| r[0] == from && r[1] == to).collect();
+            if joined.contains(&from) && joined.contains(&to) {
+                assert_eq!(pair.len(), 3, "{from} → {to}: one row per κ");
+                for r in &pair {
+                    assert_eq!(r[3], "ok", "{r:?}");
+                    assert!(r[6].parse::<usize>().unwrap() >= 1, "{from} → {to} switches nowhere: {r:?}");
+                    assert_eq!((r[4], r[5]), (pair[0][4], pair[0][5]), "one plan for every κ");
+                    let (sum, demo): (f64, f64) = (r[7].parse().unwrap(), r[8].parse().unwrap());
+                    assert!(sum.is_finite() && demo > 0.0, "{r:?}");
+                }
+            } else {
+                assert_eq!(pair.len(), 1, "{from} → {to}: one row without a path");
+                assert_eq!(pair[0][3], "no_path", "{from} → {to}: {:?}", pair[0]);
+            }
+        }
+    }
+    assert!(md.contains("## The library") && md.contains("**Found: 6 of 12 pairs**"), "{md}");
+    let configurations = std::fs::read_to_string(out.join("configurations.csv")).unwrap();
+    assert_eq!(configurations.lines().next(), Some(reach::library::CONFIGURATIONS_HEADER));
+    assert_eq!(configurations.lines().count(), 1 + 2, "{configurations}");
+
+    // Figs. 3-6 and the library's as PNG files that decode (their content is tested in reach::figures).
+    for fig in [
+        "fig3_controllers.png",
+        "fig4_task_space.png",
+        "fig5_task_space_planes.png",
+        "fig6_synthesized.png",
+        "fig_library.png",
+    ] {
         let file = std::fs::File::open(out.join(fig)).unwrap_or_else(|e| panic!("{fig}: {e}"));
         let info = png::Decoder::new(std::io::BufReader::new(file)).read_info().unwrap();
         assert!(info.info().width >= 800 && info.info().height >= 500, "{fig}");

@@ -45,7 +45,8 @@ async fn plan(world: &World, req: &PlanRequest) -> Result<PlanReply, protocol::q
 async fn task12_and_task21_are_found_switch_demonstrations_and_track_compliantly() {
     let (world, _data) = support::world(&[]).await;
     let scenario = workspace_root().join("scenarios/default.toml");
-    let movements = reach::scenario::movements(&scenario).unwrap();
+    // Task1 and Task2: the scenario's first two movements (the rest of the library is `reach paper`'s).
+    let movements = reach::scenario::movements(&scenario).unwrap()[..2].to_vec();
     let (a, b) = (movements[0].name.clone(), movements[1].name.clone());
     let exec = ExecutorClient::new(&world.session, &world.keys);
     let learner = LearnerClient::new(&world.session, &world.keys);

@@ -60,10 +60,13 @@ async fn the_stages_reach_each_other_only_through_the_router() {
     let out = data.path().join("report");
     let o = PaperOptions {
         scenario: workspace_root().join("scenarios/default.toml"),
+        movements: Some(vec!["reach-a".into(), "reach-b".into()]),
         kappas: vec![1.0],
         out: out.clone(),
         feedforward: vec![protocol::msg::learner::Target::Commanded],
         plant_config: None,
+        configurations: 0,
+        seed: 1,
     };
     let result = run_paper(&world, &o, |p| eprintln!("[{}/{}] {}", p.step, p.steps, p.what)).await.unwrap();
     for c in &result.checks {
