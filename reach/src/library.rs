@@ -121,6 +121,9 @@ pub struct LibraryResult {
     pub demonstrations: Vec<String>,
     pub kappas: Vec<f64>,
     pub pairs: Vec<PairRow>,
+    /// Every demonstration synthesized from its own start to its own end (its own nodes, no switch) at
+    /// κ = 1: how far eq. 19's synthesis alone is from the demonstration it is made of.
+    pub resynthesized: Vec<PairRow>,
     pub configurations: Vec<ConfigurationRow>,
     /// The library figure's paths: every demonstration's desired path at κ = 1, and the drawn synthesized
     /// ones with their switches.
@@ -261,6 +264,20 @@ pub fn summary(r: &LibraryResult) -> String {
             100.0 * within(4.0) as f64 / ratios.len() as f64,
         );
     }
+    let mut floor: Vec<f64> = r.resynthesized.iter().filter_map(PairRow::ratio).collect();
+    floor.sort_by(f64::total_cmp);
+    if !floor.is_empty() {
+        s += &format!(
+            "- **Eq. 19's own error**: each demonstration synthesized from its own start to its own end (its own \
+             nodes, no switch; `resynthesis.csv`) at κ = 1, Σ / the demonstration's Σ over {} of {}: min {:.2}, \
+             median {:.2}, max {:.2}. What the pairs add to it is the switch.\n",
+            floor.len(),
+            r.resynthesized.len(),
+            floor[0],
+            quantile(&floor, 0.5),
+            floor[floor.len() - 1],
+        );
+    }
     if !r.configurations.is_empty() {
         let ok: Vec<&ConfigurationRow> = r.configurations.iter().filter(|c| c.status == Status::Ok).collect();
         let mut ratios: Vec<f64> = ok.iter().filter_map(|c| Some(c.sum_mean? / c.demo_sum_mean?)).collect();
@@ -388,9 +405,10 @@ fn demo_mean(demo_sums: &BTreeMap<(String, u64), f64>, a: &str, b: &str, kappa: 
 }
 
 impl Library<'_> {
-    /// Synthesize and run the pair `from` → `to` at every κ; `done` are pairs already planned and run
-    /// (Table I's Task12 and Task21: their plan and Σ per κ), reused instead of run again. Returns the rows
-    /// and, when `draw`, the κ = 1 desired path with its switches.
+    /// Synthesize and run the pair `from` → `to` at every κ (a demonstration to itself, `from == to`: at
+    /// κ = 1 only); `done` are pairs already planned and run (Table I's Task12 and Task21: their plan and
+    /// Σ per κ), reused instead of run again. Returns the rows and, when `draw`, the κ = 1 desired path
+    /// with its switches.
     pub async fn pair(
         &self,
         from: &str,
@@ -432,7 +450,8 @@ impl Library<'_> {
         let plan = Some(Planned::of(&reply));
         let mut rows = Vec::new();
         let mut path = None;
-        for &kappa in self.kappas {
+        let kappas = if from == to { &[1.0][..] } else { self.kappas };
+        for &kappa in kappas {
             match run_synthesized(self, &name, kappa, draw && kappa == 1.0).await? {
                 Ok((sum, samples)) => {
                     if let Some(samples) = samples {

@@ -197,6 +197,7 @@ pub async fn run_paper(
         + nm * (n + 2 * nk + 1 + 2 * (1 + nk))
         + (n - 2) * nk
         + (n * (n - 1) - 2)
+        + n
         + o.configurations
         + 1;
     let mut step = 0;
@@ -426,6 +427,10 @@ pub async fn run_paper(
             library.pairs.extend(pair_rows);
         }
     }
+    for m in &all {
+        tell(format!("resynthesizing {} from its own nodes and running it at κ = 1", m.name));
+        library.resynthesized.extend(lib.pair(&m.name, &m.name, &demo_sums, None, false).await?.0);
+    }
     library.configurations = lib
         .configurations(o.configurations, o.seed, &library.demonstrated_paths, &demo_sums, &mut tell)
         .await?;
@@ -501,6 +506,7 @@ pub async fn run_and_report(
     })?;
     for (name, text) in [
         ("synthesis.csv", library::synthesis_csv(&result.library.pairs)),
+        ("resynthesis.csv", library::synthesis_csv(&result.library.resynthesized)),
         ("configurations.csv", library::configurations_csv(&result.library.configurations)),
     ] {
         let path = o.out.join(name);

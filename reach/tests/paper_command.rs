@@ -133,6 +133,14 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         }
     }
     assert!(md.contains("## The library") && md.contains("**Found: 6 of 12 pairs**"), "{md}");
+    // Each demonstration from its own start to its own end, at κ = 1: eq. 19's error without a switch.
+    let resynthesis = std::fs::read_to_string(out.join("resynthesis.csv")).unwrap();
+    let own: Vec<&str> = resynthesis.lines().skip(1).collect();
+    assert_eq!(own.len(), 4, "{resynthesis}");
+    for l in own {
+        let f: Vec<&str> = l.split(',').collect();
+        assert!(f[0] == f[1] && f[2] == "1" && f[3] == "ok" && f[6] == "0", "{l}");
+    }
     let configurations = std::fs::read_to_string(out.join("configurations.csv")).unwrap();
     assert_eq!(configurations.lines().next(), Some(reach::library::CONFIGURATIONS_HEADER));
     assert_eq!(configurations.lines().count(), 1 + 2, "{configurations}");
