@@ -233,8 +233,32 @@ pub fn decode_json<T: DeserializeOwned>(bytes: &[u8], type_name: &'static str) -
     serde_json::from_slice(bytes).map_err(|e| ProtocolError::decode(type_name, e.to_string()))
 }
 
+thread_local! {
+    /// Each CDR type's encoding, built once per thread: building one allocates (zenoh boxes the schema),
+    /// comparing one does not, and the 1 kHz loops check every sample they decode.
+    static CDR_ENCODINGS: std::cell::RefCell<Vec<(&'static str, Encoding)>> =
+        const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// Whether a sample's encoding is acceptable for `M`: `application/cdr` with `M`'s schema or no schema.
+/// Allocation-free when it is (after the first check of `M` on a thread).
 pub fn check_cdr_encoding<M: CdrMessage>(enc: &Encoding) -> Result<(), ProtocolError> {
+    // zenoh carries an encoding as its id and schema, so equal values are equal strings.
+    let matches = *enc == Encoding::APPLICATION_CDR
+        || CDR_ENCODINGS.with_borrow_mut(|known| {
+            match known.iter().find(|(name, _)| *name == M::TYPE_NAME) {
+                Some((_, e)) => e == enc,
+                None => {
+                    let e = cdr_encoding::<M>();
+                    let matches = e == *enc;
+                    known.push((M::TYPE_NAME, e));
+                    matches
+                }
+            }
+        });
+    if matches {
+        return Ok(());
+    }
     let expected = cdr_encoding::<M>();
     let s = enc.to_string();
     if s == expected.to_string() || s == Encoding::APPLICATION_CDR.to_string() {
