@@ -1,10 +1,24 @@
-//! The plant's zenoh wiring: the robot keys served by a control thread that owns the [`Plant`].
+//! The plant's zenoh wiring: the robot keys served around one [`ControlLoop`] that owns the [`Plant`].
 //!
-//! Subscribers and queryables only forward events into the control thread's queue; the thread alone
-//! touches the plant, so the physics needs no locks and the loop never waits on the network in real
-//! time. See `docs/protocol.md` for the keys and payloads.
+//! **Real time**: subscribers and queryables only forward events into the control thread's queue; that
+//! thread alone touches the plant (it holds the loop's lock for its whole life), so the loop never waits
+//! on the network and keeps the wall-clock schedule.
+//!
+//! **Lockstep**: the command answering state k *is* the clock, so the command subscriber's callback runs
+//! period k itself on zenoh's receiving thread: decode, integrate, publish state k+1. Handing the command
+//! to a control thread would cost one more thread wake-up per period (this process's threads scheduled 7
+//! times a period instead of 5; on the 2-core development machine ~25 µs, a fifth of a zenoh round trip:
+//! docs/BENCHMARKS.md, `lockstep`). Disturbances are applied in their callback too, so that a disturbance
+//! and the step command sent after it by the same client (the simulated human) reach the plant in that
+//! order. The control thread keeps what has no deadline: mode requests, republishing a state nobody
+//! answered, shutdown. Both take the loop's lock for one event or one period; a period's publication
+//! waits only when zenoh's queue to a subscriber is full (lockstep's streams block rather than lose a
+//! sample).
+//!
+//! See `docs/protocol.md` for the keys and payloads.
 
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
+use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use protocol::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrMessage, CdrWriter};
@@ -82,27 +96,45 @@ pub async fn serve(
     let lockstep = options.clock == ClockMode::Lockstep;
     let state_pub =
         declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;
+    let core = Arc::new(Mutex::new(ControlLoop::new(plant, state_pub, options.clone())));
 
-    let forward = |tx: Sender<Event>, make: fn(ZBytes, Encoding) -> Event| {
-        move |s: protocol::zenoh::sample::Sample| {
-            let _ = tx.send(make(s.payload().clone(), s.encoding().clone()));
-        }
-    };
-    let _commands = session
-        .declare_subscriber(keys.command())
-        .callback({
-            let tx = tx.clone();
-            move |s: protocol::zenoh::sample::Sample| {
+    type Sample = protocol::zenoh::sample::Sample;
+    let commands = session.declare_subscriber(keys.command());
+    let commands = if lockstep {
+        let core = core.clone();
+        commands
+            .callback(move |s: Sample| {
+                let mut c = lock(&core);
+                if c.handle_command(s.payload(), s.encoding(), Instant::now()) == Next::Step {
+                    c.plant.step();
+                    c.publish();
+                }
+            })
+            .await
+    } else {
+        let tx = tx.clone();
+        commands
+            .callback(move |s: Sample| {
                 let _ = tx.send(Event::Command(s.payload().clone(), s.encoding().clone(), Instant::now()));
-            }
-        })
-        .await
-        .map_err(|e| anyhow::anyhow!("declare command subscriber: {e}"))?;
-    let _disturbances = session
-        .declare_subscriber(keys.disturbance())
-        .callback(forward(tx.clone(), Event::Disturbance))
-        .await
-        .map_err(|e| anyhow::anyhow!("declare disturbance subscriber: {e}"))?;
+            })
+            .await
+    }
+    .map_err(|e| anyhow::anyhow!("declare command subscriber: {e}"))?;
+    let disturbances = session.declare_subscriber(keys.disturbance());
+    let disturbances = if lockstep {
+        let core = core.clone();
+        disturbances
+            .callback(move |s: Sample| lock(&core).handle_disturbance(s.payload(), s.encoding()))
+            .await
+    } else {
+        let tx = tx.clone();
+        disturbances
+            .callback(move |s: Sample| {
+                let _ = tx.send(Event::Disturbance(s.payload().clone(), s.encoding().clone()));
+            })
+            .await
+    }
+    .map_err(|e| anyhow::anyhow!("declare disturbance subscriber: {e}"))?;
 
     let info_task = tokio::spawn(serve_info(session.clone(), keys.info(), info));
     let mode_task = tokio::spawn({
@@ -113,11 +145,15 @@ pub async fn serve(
     });
     let _alive = declare_alive(&session, &keys, "plant-sim", &options.instance).await?;
 
-    let control = std::thread::Builder::new().name("plant-control".into()).spawn(move || {
-        if options.clock == ClockMode::Realtime {
-            precise_timers();
+    let control = std::thread::Builder::new().name("plant-control".into()).spawn({
+        let core = core.clone();
+        move || match options.clock {
+            ClockMode::Lockstep => run_lockstep(&core, &rx, options.republish_interval),
+            ClockMode::Realtime => {
+                precise_timers();
+                lock(&core).run_realtime(&rx)
+            }
         }
-        ControlLoop::new(plant, rx, state_pub, options).run()
     })?;
     tracing::info!(robot = keys.robot(), "plant serving {}", keys.state());
 
@@ -125,10 +161,45 @@ pub async fn serve(
     let _ = tx.send(Event::Shutdown);
     info_task.abort();
     mode_task.abort();
-    let plant = tokio::task::spawn_blocking(move || control.join())
+    tokio::task::spawn_blocking(move || control.join())
         .await?
         .map_err(|_| anyhow::anyhow!("the plant control thread panicked"))?;
+    drop((commands, disturbances));
+    let plant = lock(&core).plant.clone();
     Ok(plant)
+}
+
+/// The loop's lock. A panic while it was held (a bug) leaves the plant as the panic found it; serving on
+/// is better than taking the robot keys down with it.
+fn lock(core: &Mutex<ControlLoop>) -> MutexGuard<'_, ControlLoop> {
+    core.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// Lockstep's control thread: mode requests in order, and state k republished every `interval` while no
+/// command has answered it (so a client that joined late, or lost a sample, can). The periods themselves
+/// run in the command callback (module documentation).
+fn run_lockstep(core: &Mutex<ControlLoop>, rx: &Receiver<Event>, interval: Duration) {
+    lock(core).publish();
+    loop {
+        let wait = (lock(core).last_published + interval).saturating_duration_since(Instant::now());
+        match rx.recv_timeout(wait) {
+            Ok(event) => {
+                let mut c = lock(core);
+                match c.handle(event) {
+                    Next::Stop => return,
+                    Next::Republish => c.publish(),
+                    Next::Step | Next::Continue => {}
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {
+                let mut c = lock(core);
+                if c.last_published.elapsed() >= interval {
+                    c.publish();
+                }
+            }
+            Err(RecvTimeoutError::Disconnected) => return,
+        }
+    }
 }
 
 /// Logs a repeated warning at most once a second, with the count of those suppressed.
@@ -154,10 +225,9 @@ impl RateLimited {
     }
 }
 
-/// The control thread: owns the plant, the reusable buffers, and the clock.
+/// The plant, the reusable buffers and the clock's bookkeeping: what a period touches.
 struct ControlLoop {
     plant: Plant,
-    rx: Receiver<Event>,
     state_pub: Publisher<'static>,
     options: NodeOptions,
     state: RobotState,
@@ -168,6 +238,8 @@ struct ControlLoop {
     monitor: RealtimeMonitor,
     /// Real time: when the newest state was published (until a command answers it), and the latencies.
     published_at: Option<Instant>,
+    /// When a state was last published (lockstep republishes after `republish_interval` of silence).
+    last_published: Instant,
     latency: LatencyHistogram,
     /// Real time: how late the loop woke at the end of each period (its own scheduling jitter).
     wake_lateness: LatencyHistogram,
@@ -185,12 +257,11 @@ enum Next {
 }
 
 impl ControlLoop {
-    fn new(plant: Plant, rx: Receiver<Event>, state_pub: Publisher<'static>, options: NodeOptions) -> Self {
+    fn new(plant: Plant, state_pub: Publisher<'static>, options: NodeOptions) -> Self {
         let dof = plant.dof();
         let monitor = RealtimeMonitor::new(options.watchdog_timeout);
         Self {
             plant,
-            rx,
             state_pub,
             options,
             state: RobotState::zeroed(dof),
@@ -200,23 +271,18 @@ impl ControlLoop {
             rejections: RateLimited { last: None, suppressed: 0 },
             monitor,
             published_at: None,
+            last_published: Instant::now(),
             latency: LatencyHistogram::default(),
             wake_lateness: LatencyHistogram::default(),
         }
     }
 
-    fn run(mut self) -> Plant {
-        match self.options.clock {
-            ClockMode::Lockstep => self.run_lockstep(),
-            ClockMode::Realtime => self.run_realtime(),
-        }
-        self.plant
-    }
-
     fn publish(&mut self) {
         self.plant.state_into(&mut self.state);
         let bytes = encode_cdr(&self.state, &mut self.writer);
-        self.published_at = Some(Instant::now());
+        let now = Instant::now();
+        self.published_at = Some(now);
+        self.last_published = now;
         // zenoh takes ownership of each payload: this copy is the one allocation per period.
         if let Err(e) = self.state_pub.put(bytes.to_vec()).wait() {
             tracing::warn!("could not publish state {}: {e}", self.state.seq);
@@ -240,13 +306,7 @@ impl ControlLoop {
             Event::Shutdown => Next::Stop,
             Event::Command(bytes, enc, arrived) => self.handle_command(&bytes, &enc, arrived),
             Event::Disturbance(bytes, enc) => {
-                let mut d = std::mem::take(&mut self.disturbance);
-                let r = Self::decode(&bytes, &enc, &mut d)
-                    .and_then(|()| self.plant.apply_disturbance(&d).map_err(|e| e.to_string()));
-                self.disturbance = d;
-                if let Err(e) = r {
-                    self.rejections.warn("disturbance rejected", &e);
-                }
+                self.handle_disturbance(&bytes, &enc);
                 Next::Continue
             }
             Event::Mode(req, reply) => {
@@ -261,6 +321,16 @@ impl ControlLoop {
                     Next::Continue
                 }
             }
+        }
+    }
+
+    fn handle_disturbance(&mut self, bytes: &ZBytes, enc: &Encoding) {
+        let mut d = std::mem::take(&mut self.disturbance);
+        let r = Self::decode(bytes, enc, &mut d)
+            .and_then(|()| self.plant.apply_disturbance(&d).map_err(|e| e.to_string()));
+        self.disturbance = d;
+        if let Err(e) = r {
+            self.rejections.warn("disturbance rejected", &e);
         }
     }
 
@@ -342,26 +412,7 @@ impl ControlLoop {
         }
     }
 
-    fn run_lockstep(&mut self) {
-        self.publish();
-        loop {
-            match self.rx.recv_timeout(self.options.republish_interval) {
-                Ok(event) => match self.handle(event) {
-                    Next::Stop => return,
-                    Next::Step => {
-                        self.plant.step();
-                        self.publish();
-                    }
-                    Next::Republish => self.publish(),
-                    Next::Continue => {}
-                },
-                Err(RecvTimeoutError::Timeout) => self.publish(),
-                Err(RecvTimeoutError::Disconnected) => return,
-            }
-        }
-    }
-
-    fn run_realtime(&mut self) {
+    fn run_realtime(&mut self, rx: &Receiver<Event>) {
         let period = Duration::from_secs_f64(self.plant.period());
         let mut next = Instant::now() + period;
         self.publish();
@@ -372,7 +423,7 @@ impl ControlLoop {
                 if now >= next {
                     break;
                 }
-                match self.rx.recv_timeout(next - now) {
+                match rx.recv_timeout(next - now) {
                     Ok(event) => {
                         if self.handle(event) == Next::Stop {
                             return;
