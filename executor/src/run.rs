@@ -2,8 +2,9 @@
 //! control period, measure tracking (eq. 20) and keep every sample for the recording — all through the
 //! robot keys (`protocol::client::RobotClient`), identical in lockstep and real time.
 //!
-//! The loop allocates nothing per period: sample buffers are reserved for the whole run up front, and
-//! nothing is written to disk until the run has ended.
+//! The loop allocates nothing per period but the command's payload, which zenoh's `put` takes (it owns the
+//! bytes it sends; zenoh allocates a few more a message itself): sample buffers are reserved for the whole
+//! run up front, decoding reuses the state, and nothing is written to disk until the run has ended.
 
 use std::time::Duration;
 
@@ -251,7 +252,7 @@ pub fn execute_live(
         let prev = s.seq;
         if let (Some(p), Some(dist), false) = (&options.push, &push, pushed) {
             if t >= p.at {
-                // Once per run: the only allocation inside the loop (the disturbance message).
+                // Once per run: one more payload for zenoh, the disturbance's.
                 if let Err(e) = d.client.disturb(dist) {
                     outcome = RunOutcome::Aborted(format!("could not push: {e}"));
                     break;
