@@ -11,6 +11,7 @@ pub enum RecordKind {
     Demonstration,
     Cmp,
     Run,
+    RunStream,
     MotionDatabase,
 }
 
@@ -20,6 +21,7 @@ impl std::fmt::Display for RecordKind {
             RecordKind::Demonstration => "demonstration",
             RecordKind::Cmp => "CMP",
             RecordKind::Run => "run",
+            RecordKind::RunStream => "run stream",
             RecordKind::MotionDatabase => "motion database",
         })
     }
@@ -48,6 +50,12 @@ pub enum Error {
         "CMP {name:?} is a taught movement's: a synthesized CMP cannot replace it (name the plan otherwise)"
     )]
     TaughtName { name: String },
+
+    #[error(
+        "run stream {stream} is closed: the database stored it as run {run} when its executor seemed lost; \
+         finish it with run/finish to replace that run with the executor's account"
+    )]
+    StreamClosed { stream: i64, run: i64 },
 
     #[error("{kind} name {name:?} is invalid: {reason}")]
     InvalidName { kind: RecordKind, name: String, reason: String },

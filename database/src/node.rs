@@ -51,6 +51,8 @@ struct Shared {
     build_lock: Mutex<()>,
     rebuild_pending: Mutex<Option<Instant>>,
     auto_rebuild: bool,
+    /// When this process started serving [ms since the epoch].
+    started_unix_ms: i64,
 }
 
 /// Map a crate error to the shared error reply.
@@ -60,7 +62,10 @@ pub fn error_reply(e: impl Into<Error>) -> ErrorReply {
         Error::NotFound { .. }
         | Error::Motion(motion_db::Error::UnknownDemonstration { .. })
         | Error::Motion(motion_db::Error::UnknownTimeScale { .. }) => "unknown_id",
-        Error::AlreadyExists { .. } | Error::InUse { .. } | Error::TaughtName { .. } => "conflict",
+        Error::AlreadyExists { .. }
+        | Error::InUse { .. }
+        | Error::TaughtName { .. }
+        | Error::StreamClosed { .. } => "conflict",
         Error::Busy { .. } => "busy",
         Error::Sqlite { .. } | Error::Io { .. } | Error::CorruptStore { .. } | Error::NewerSchema { .. } => {
             "internal"
@@ -74,6 +79,10 @@ fn bad_request(msg: impl Into<String>) -> ErrorReply {
     ErrorReply::new("bad_request", msg)
 }
 
+/// The error of a build found `building` when the database starts.
+pub const INTERRUPTED_BUILD: &str = "interrupted: the database process stopped (killed or crashed) during \
+     this build; start it again with reach/db/build/start";
+
 /// Options of the database process.
 #[derive(Clone, Debug)]
 pub struct NodeOptions {
@@ -82,6 +91,9 @@ pub struct NodeOptions {
     pub auto_rebuild: bool,
     /// Wait this long after the last CMP change before rebuilding (collects a burst of writes).
     pub rebuild_debounce: Duration,
+    /// A run stream with no chunk for this long is stored as aborted even though its executor's
+    /// liveliness token is still there (the executor heartbeats every [`api::STREAM_HEARTBEAT`]).
+    pub stream_stall: Duration,
 }
 
 /// Open the store in `options.data_dir` and serve `reach/db/**` until `shutdown` resolves.
@@ -92,7 +104,15 @@ pub async fn serve(
     shutdown: impl std::future::Future<Output = ()>,
 ) -> anyhow::Result<()> {
     let data_dir = options.data_dir.clone();
-    let store = tokio::task::spawn_blocking(move || Store::open(&data_dir)).await??;
+    let mut store = tokio::task::spawn_blocking(move || Store::open(&data_dir)).await??;
+    // Builds run in the process that started them: one still `building` was cut short by the end of an
+    // earlier database process. Failed with the reason, it can simply be started again.
+    let interrupted = store.fail_interrupted_builds(INTERRUPTED_BUILD)?;
+    if !interrupted.is_empty() {
+        tracing::warn!(
+            "builds {interrupted:?} were interrupted by the end of the last database process: marked failed"
+        );
+    }
     let store_path = store.path().to_path_buf();
     // Answer motion queries from the newest ready build at once.
     let loaded = match store.latest_ready_motion_database()? {
@@ -121,6 +141,7 @@ pub async fn serve(
         build_lock: Mutex::new(()),
         rebuild_pending: Mutex::new(None),
         auto_rebuild: options.auto_rebuild,
+        started_unix_ms: crate::store::now_unix_ms(),
     });
     let queryable = session
         .declare_queryable(keys.db("**"))
@@ -129,6 +150,7 @@ pub async fn serve(
     let _alive = protocol::session::declare_alive(&session, &keys, "database", "main").await?;
     tracing::info!("database serving {} from {}", keys.db("**"), shared.store_path.display());
     let rebuilder = tokio::spawn(rebuild_loop(shared.clone(), options.rebuild_debounce));
+    let watcher = tokio::spawn(watch_streams(shared.clone(), options.stream_stall));
     let prefix = format!("{}/", keys.db("")).replace("//", "/");
     let serve = async {
         while let Ok(query) = queryable.recv_async().await {
@@ -142,6 +164,7 @@ pub async fn serve(
         _ = shutdown => {},
     }
     rebuilder.abort();
+    watcher.abort();
     Ok(())
 }
 
@@ -302,6 +325,25 @@ async fn dispatch(shared: &Arc<Shared>, leaf: &str, query: &Query) -> Result<Rep
         leaf::RUN_ADD => {
             let run: NewRun = body(query, "NewRun")?;
             json(schema::RUN, &with_store(shared, move |s| s.add_run(&run)).await?)
+        }
+        leaf::RUN_BEGIN => {
+            let begin: api::RunBegin = body(query, "RunBegin")?;
+            let stream = with_store(shared, move |s| s.begin_run_stream(&begin)).await?;
+            json(schema::RUN_STREAM, &api::RunStream { stream })
+        }
+        leaf::RUN_CHUNK => {
+            let chunk: api::RunChunk = body(query, "RunChunk")?;
+            let stream = chunk.stream;
+            let rows = with_store(shared, move |s| s.append_run_chunk(&chunk)).await?;
+            json(schema::RUN_CHUNK_ACK, &api::RunChunkAck { stream, rows })
+        }
+        leaf::RUN_FINISH => {
+            let req: api::FinishRun = body(query, "FinishRun")?;
+            json(schema::RUN, &with_store(shared, move |s| s.finish_run_stream(req.stream, &req.run)).await?)
+        }
+        leaf::RUN_SAMPLES => {
+            let id = parse_id(required(query, "id")?)?;
+            json(schema::RUN_SAMPLES, &with_store(shared, move |s| s.stream_run_samples(id)).await?)
         }
         leaf::RUN_GET => {
             let id = parse_id(required(query, "id")?)?;
@@ -692,5 +734,102 @@ async fn rebuild_loop(shared: Arc<Shared>, debounce: Duration) {
                 }
             }
         }
+    }
+}
+
+/// Store run streams whose executor is lost as aborted runs with the samples they hold: at once when the
+/// executor's liveliness token disappears (a killed process's within milliseconds, a stopped one's when
+/// zenoh's lease ends), and when no chunk arrived for `stall` (an executor whose token went while this
+/// process was down, or whose writer is stuck). Streams left open by an earlier database process are
+/// checked against the live tokens when this one starts.
+async fn watch_streams(shared: Arc<Shared>, stall: Duration) {
+    let tokens = shared.keys.alive("executor", "*");
+    let subscriber = match shared.session.liveliness().declare_subscriber(&tokens).history(true).await {
+        Ok(s) => s,
+        Err(e) => {
+            tracing::error!(
+                "cannot watch {tokens}: executors lost mid-run are only noticed by their stall ({e})"
+            );
+            return run_stall_checks(shared, stall).await;
+        }
+    };
+    let started = Instant::now();
+    let mut live: std::collections::HashSet<String> = std::collections::HashSet::new();
+    let mut startup_checked = false;
+    let mut tick = tokio::time::interval(Duration::from_millis(250));
+    loop {
+        tokio::select! {
+            sample = subscriber.recv_async() => {
+                let Ok(sample) = sample else { return };
+                let key = sample.key_expr().as_str().to_string();
+                if sample.kind() == protocol::zenoh::sample::SampleKind::Delete {
+                    live.remove(&key);
+                    let why = format!("its liveliness token {key} disappeared");
+                    close_streams(&shared, move |s| s.executor == key, &why).await;
+                } else {
+                    live.insert(key);
+                }
+            }
+            _ = tick.tick() => {
+                // Tokens of live executors arrive as history within moments of the subscription.
+                if !startup_checked && started.elapsed() >= Duration::from_secs(2) {
+                    startup_checked = true;
+                    let live = live.clone();
+                    close_streams(&shared, move |s| !live.contains(&s.executor), "its liveliness token was gone when the database started").await;
+                }
+                stall_check(&shared, stall).await;
+            }
+        }
+    }
+}
+
+async fn run_stall_checks(shared: Arc<Shared>, stall: Duration) {
+    loop {
+        tokio::time::sleep(Duration::from_millis(250)).await;
+        stall_check(&shared, stall).await;
+    }
+}
+
+/// Streams whose last chunk is older than `stall`, counted from this process's start at the earliest (a
+/// stream left by an earlier process gets its executor the whole `stall` to resume).
+async fn stall_check(shared: &Arc<Shared>, stall: Duration) {
+    let now = crate::store::now_unix_ms();
+    let cutoff = now - stall.as_millis() as i64;
+    let since = shared.started_unix_ms;
+    close_streams(
+        shared,
+        move |s| s.last_unix_ms.max(since) < cutoff,
+        &format!("no chunk of its run arrived for {stall:?}"),
+    )
+    .await;
+}
+
+/// Store the open streams `which` selects as aborted runs, saying `why` the executor is taken for lost.
+async fn close_streams(
+    shared: &Arc<Shared>,
+    which: impl Fn(&crate::store::OpenStream) -> bool + Send + 'static,
+    why: &str,
+) {
+    let why = why.to_string();
+    let result = with_store(shared, move |s| {
+        let ids: Vec<i64> = s.open_streams()?.iter().filter(|o| which(o)).map(|o| o.id).collect();
+        if ids.is_empty() {
+            return Ok(Vec::new());
+        }
+        s.close_lost_streams(&ids, &why)
+    })
+    .await;
+    match result {
+        Ok(lost) => {
+            for l in lost {
+                tracing::warn!(
+                    "run stream {}: executor lost; stored as aborted run {} with {} samples",
+                    l.stream,
+                    l.run,
+                    l.rows
+                );
+            }
+        }
+        Err(e) => tracing::error!("storing the runs of lost executors: {e}"),
     }
 }

@@ -15,7 +15,7 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 use primitives::Cmp;
 use protocol::client::{DbClient, RobotClient};
 use protocol::codec::{cdr_encoding, encode_cdr, CdrWriter};
-use protocol::msg::db::NewRun;
+use protocol::msg::db::{NewRun, RunBegin};
 use protocol::msg::executor::{
     leaf, schema, Controller, Gains, RunJob, RunOutcome, RunRequest, RunSamples, TrackingSample,
 };
@@ -28,7 +28,7 @@ use protocol::zenoh::Session;
 use protocol::Keys;
 
 use crate::live::Live;
-use crate::recording::write_run;
+use crate::recording::{write_run, RunStreamWriter};
 use crate::reference::Reference;
 use crate::run::{execute_live, RunResult};
 
@@ -225,8 +225,11 @@ impl Executor {
     ) {
         let live = self.lock_jobs().get(&id).map(|e| e.live.clone()).expect("job exists");
         let started = unix_ms();
+        let writer = if req.record { self.stream_writer(id, &req, &client, &live, started) } else { None };
         let result = execute_live(&mut client, &mut reference, req.controller, &req.options, Some(&live));
         let finished = unix_ms();
+        drop(live.detach_stream());
+        let mut writer = writer;
         let (status, outcome, tracking, samples, mut error, mut recording, mut run_id) = match result {
             Ok(r) => {
                 let status = match r.outcome {
@@ -236,7 +239,7 @@ impl Executor {
                 let mut error = None;
                 let (mut recording, mut run_id) = (None, None);
                 if req.record {
-                    match self.store(id, &req, &r, started, finished) {
+                    match self.store(id, &req, &r, started, finished, writer.take()) {
                         Ok((rec, rid)) => {
                             recording = Some(rec);
                             run_id = Some(rid);
@@ -252,6 +255,10 @@ impl Executor {
             }
             Err(e) => (JobStatus::Failed, None, None, None, Some(e.to_string()), None, None),
         };
+        // A run that could not start has no rows, so its writer never opened a stream.
+        if let Some(w) = writer.take() {
+            w.finish();
+        }
         match &outcome {
             Some(RunOutcome::Aborted(reason)) => tracing::warn!("job {id} aborted: {reason}"),
             _ if status == JobStatus::Failed => tracing::warn!("job {id} failed: {error:?}"),
@@ -279,7 +286,42 @@ impl Executor {
         *self.current.lock().unwrap_or_else(|p| p.into_inner()) = None;
     }
 
-    /// Write the MCAP recording and add the run to the database: (recording path, run id).
+    /// The writer streaming job `id`'s rows to the database while it runs (see
+    /// [`crate::recording::RunStreamWriter`]), attached to the loop through `live`; `None` (the run is
+    /// stored at its end only) if its thread cannot start.
+    fn stream_writer(
+        &self,
+        id: u64,
+        req: &RunRequest,
+        client: &RobotClient,
+        live: &Live,
+        started: i64,
+    ) -> Option<RunStreamWriter> {
+        let begin = RunBegin {
+            executor: self.keys.alive("executor", self.keys.robot()),
+            cmp: req.cmp.clone(),
+            controller: req.controller,
+            time_scale: req.kappa,
+            dof: client.dof(),
+            tracking: serde_json::json!({ "job": id, "gains": req.options.gains, "push": req.options.push }),
+            started_unix_ms: started,
+        };
+        match RunStreamWriter::start(&self.db, begin, client.info().period) {
+            Ok((writer, feed)) => {
+                live.attach_stream(feed);
+                Some(writer)
+            }
+            Err(e) => {
+                tracing::warn!(
+                    "job {id}: no stream to the database ({e}); the run is stored at its end only"
+                );
+                None
+            }
+        }
+    }
+
+    /// Write the MCAP recording and store the run in the database — through its stream when it had one
+    /// (`run/finish`, the same record as `run/add`): (recording path, run id).
     fn store(
         &self,
         id: u64,
@@ -287,7 +329,11 @@ impl Executor {
         r: &RunResult,
         started: i64,
         finished: i64,
+        writer: Option<RunStreamWriter>,
     ) -> Result<(String, i64), String> {
+        // Stopped whatever happens next; a stream it leaves open (the recording failed) is stored by the
+        // database as aborted, with its rows, once it stalls.
+        let stream = writer.map(RunStreamWriter::finish).and_then(|end| end.stream);
         let rel = format!("runs/job-{id}-{started}-{}-k{}.mcap", req.cmp, req.kappa)
             .replace("C_low+tau_ff", "C_low_tau_ff");
         let path = self.options.data_dir.join(&rel);
@@ -318,7 +364,11 @@ impl Executor {
             started_unix_ms: started,
             finished_unix_ms: finished,
         };
-        let rec = self.runtime.block_on(self.db.add_run(&run)).map_err(|e| {
+        let stored = match stream {
+            Some(stream) => self.runtime.block_on(self.db.finish_run(stream, run)),
+            None => self.runtime.block_on(self.db.add_run(&run)),
+        };
+        let rec = stored.map_err(|e| {
             format!("the run finished and is recorded in {rel}, but the database did not store it: {e}")
         })?;
         Ok((rel, rec.id))

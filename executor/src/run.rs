@@ -4,7 +4,9 @@
 //!
 //! The loop allocates nothing per period but the command's payload, which zenoh's `put` takes (it owns the
 //! bytes it sends; zenoh allocates a few more a message itself): sample buffers are reserved for the whole
-//! run up front, decoding reuses the state, and nothing is written to disk until the run has ended.
+//! run up front, decoding reuses the state, and nothing is written to disk until the run has ended. A
+//! recorded run's rows also go to the database while it runs, in whole chunks handed to a writer thread
+//! in preallocated buffers ([`Live::stream`]), so the loop never waits on that either.
 
 use std::time::Duration;
 
@@ -238,6 +240,7 @@ pub fn execute_live(
                     samples.row(&samples.tau_ff, samples.len() - 1),
                     e,
                 );
+                l.stream(&samples);
             }
         }
         if live.is_some_and(Live::cancelled) {

@@ -8,13 +8,25 @@ use zenoh::query::Query;
 use zenoh::Session;
 
 use crate::codec::{decode_json, encode_json, json_encoding};
-use crate::msg::{ErrorReply, ERROR_SCHEMA};
+use crate::msg::{kind, ErrorReply, ERROR_SCHEMA};
 
-/// Why a query did not produce the expected reply.
+/// Why a query did not produce the expected reply. Every one reads as reach's JSON error
+/// ([`QueryError::error_reply`]): a stage that is not there is `unavailable`, a stage that is there but
+/// does not answer in time (stopped, overloaded) is `timeout` — zenoh's own bare "Timeout" reply never
+/// reaches a caller.
 #[derive(Debug, thiserror::Error)]
 pub enum QueryError {
-    #[error("no reply on {key} within {timeout:?} (is the component running and reachable?)")]
+    /// Nothing serves the key: the query ended without a reply (no queryable matched, or its process went
+    /// away).
+    #[error("unavailable: no reply on {key} within {timeout:?} (is the component running and reachable?)")]
     NoReply { key: String, timeout: Duration },
+    /// A queryable took the query but did not answer within the timeout the caller asked for (its process
+    /// is stopped, overloaded or stuck).
+    #[error(
+        "timeout: {key} did not answer within {timeout:?} (its process is there but not answering: stopped, \
+         overloaded or stuck)"
+    )]
+    Timeout { key: String, timeout: Duration },
     #[error("{key} answered with an error: {reply}")]
     Remote { key: String, reply: ErrorReply },
     #[error("{key} replied with a payload that does not decode: {reason}")]
@@ -31,7 +43,31 @@ impl QueryError {
             _ => None,
         }
     }
+
+    /// The error's kind ([`crate::msg::kind`]): the remote one, `unavailable` when nothing answered,
+    /// `timeout` when a stage did not answer in time, `internal` for a reply that does not decode or a
+    /// local zenoh failure.
+    pub fn kind(&self) -> &str {
+        match self {
+            Self::NoReply { .. } => kind::UNAVAILABLE,
+            Self::Timeout { .. } => kind::TIMEOUT,
+            Self::Remote { reply, .. } => &reply.kind,
+            Self::Decode { .. } | Self::Zenoh(_) => kind::INTERNAL,
+        }
+    }
+
+    /// The error as reach's JSON error (what a stage passing it on replies with).
+    pub fn error_reply(&self) -> ErrorReply {
+        match self {
+            Self::Remote { reply, .. } => reply.clone(),
+            other => ErrorReply::new(other.kind(), other.to_string()),
+        }
+    }
 }
+
+/// Extra wait beyond a query's timeout before the caller gives up on zenoh itself: zenoh ends every query
+/// at its timeout (with a "Timeout" reply), so this only bounds a caller against a zenoh that never does.
+const GIVE_UP_AFTER: Duration = Duration::from_secs(1);
 
 /// Send a query to `key` (the selector may carry parameters) with an optional JSON body, and decode the
 /// first reply as `Resp`. `timeout` bounds the whole query; long jobs use the job pattern instead.
@@ -46,7 +82,11 @@ pub async fn get_json<Req: Serialize, Resp: DeserializeOwned>(
         get = get.payload(encode_json(req)).encoding(json_encoding(schema));
     }
     let replies = get.await.map_err(|e| QueryError::Zenoh(e.to_string()))?;
-    decode_first_reply(selector, replies.recv_async().await.ok(), timeout)
+    let first = tokio::time::timeout(timeout + GIVE_UP_AFTER, replies.recv_async()).await;
+    match first {
+        Ok(reply) => decode_first_reply(selector, reply.ok(), timeout),
+        Err(_) => Err(QueryError::Timeout { key: selector.to_string(), timeout }),
+    }
 }
 
 /// [`get_json`] for synchronous callers (control threads); must not be called from a single-threaded
@@ -63,7 +103,12 @@ pub fn get_json_blocking<Req: Serialize, Resp: DeserializeOwned>(
         get = get.payload(encode_json(req)).encoding(json_encoding(schema));
     }
     let replies = get.wait().map_err(|e| QueryError::Zenoh(e.to_string()))?;
-    decode_first_reply(selector, replies.recv().ok(), timeout)
+    match replies.recv_timeout(timeout + GIVE_UP_AFTER) {
+        Ok(Some(reply)) => decode_first_reply(selector, Some(reply), timeout),
+        // The channel closed without a reply.
+        Err(_) => decode_first_reply(selector, None, timeout),
+        Ok(None) => Err(QueryError::Timeout { key: selector.to_string(), timeout }),
+    }
 }
 
 fn decode_first_reply<Resp: DeserializeOwned>(
@@ -76,7 +121,7 @@ fn decode_first_reply<Resp: DeserializeOwned>(
     match reply.result() {
         Ok(sample) => serde_json::from_slice(&sample.payload().to_bytes())
             .map_err(|e| QueryError::Decode { key, reason: e.to_string() }),
-        Err(err) => Err(remote_error(key, &err.payload().to_bytes())),
+        Err(err) => Err(remote_error(key, &err.payload().to_bytes(), timeout)),
     }
 }
 
@@ -130,17 +175,29 @@ pub async fn get_bytes(session: &Session, selector: &str, timeout: Duration) -> 
     let replies =
         session.get(selector).timeout(timeout).await.map_err(|e| QueryError::Zenoh(e.to_string()))?;
     let key = selector.to_string();
-    let Ok(reply) = replies.recv_async().await else { return Err(QueryError::NoReply { key, timeout }) };
+    let reply = match tokio::time::timeout(timeout + GIVE_UP_AFTER, replies.recv_async()).await {
+        Ok(Ok(reply)) => reply,
+        Ok(Err(_)) => return Err(QueryError::NoReply { key, timeout }),
+        Err(_) => return Err(QueryError::Timeout { key, timeout }),
+    };
     match reply.result() {
         Ok(sample) => Ok(sample.payload().to_bytes().into_owned()),
-        Err(err) => Err(remote_error(key, &err.payload().to_bytes())),
+        Err(err) => Err(remote_error(key, &err.payload().to_bytes(), timeout)),
     }
 }
 
-/// An error reply's payload as a [`QueryError::Remote`] (a payload that is not an [`ErrorReply`] is kept as
-/// text, kind `unknown`).
-fn remote_error(key: String, bytes: &[u8]) -> QueryError {
-    let reply = serde_json::from_slice::<ErrorReply>(bytes)
-        .unwrap_or_else(|_| ErrorReply::new("unknown", String::from_utf8_lossy(bytes).into_owned()));
-    QueryError::Remote { key, reply }
+/// What zenoh itself replies when a query's timeout passes before the queryable answered (its session
+/// and its routers both use these bytes, with no reach error schema).
+const ZENOH_TIMEOUT_PAYLOAD: &[u8] = b"Timeout";
+
+/// An error reply's payload as a [`QueryError`]: a reach [`ErrorReply`] is [`QueryError::Remote`], zenoh's
+/// own timeout is [`QueryError::Timeout`], any other payload is kept as text with kind `unknown`.
+fn remote_error(key: String, bytes: &[u8], timeout: Duration) -> QueryError {
+    if let Ok(reply) = serde_json::from_slice::<ErrorReply>(bytes) {
+        return QueryError::Remote { key, reply };
+    }
+    if bytes == ZENOH_TIMEOUT_PAYLOAD {
+        return QueryError::Timeout { key, timeout };
+    }
+    QueryError::Remote { key, reply: ErrorReply::new("unknown", String::from_utf8_lossy(bytes).into_owned()) }
 }

@@ -13,6 +13,7 @@
 
 pub mod records;
 pub mod schema;
+mod streams;
 mod tables;
 
 use std::path::{Path, PathBuf};
@@ -21,6 +22,7 @@ use std::time::Duration;
 use rusqlite::{Connection, ErrorCode, OpenFlags, TransactionBehavior};
 
 pub use records::*;
+pub use streams::{LostRun, OpenStream};
 
 use crate::error::{Error, Result};
 
@@ -356,6 +358,24 @@ impl Store {
 
     pub fn delete_motion_database(&mut self, id: i64) -> Result<()> {
         self.write(|w| w.delete_motion_database(id))
+    }
+
+    /// Marks every build still `building` as `failed` with `reason`, in one transaction; returns their ids.
+    /// For a database process starting: a build is only ever under way in the process that started it, so
+    /// one left `building` in the file was interrupted (the process was killed or the machine stopped).
+    pub fn fail_interrupted_builds(&mut self, reason: &str) -> Result<Vec<i64>> {
+        self.write(|w| {
+            let ids: Vec<i64> = w
+                .ctx()
+                .list_motion_databases(&MotionDatabaseFilter { status: Some(BuildStatus::Building) })?
+                .into_iter()
+                .map(|s| s.id)
+                .collect();
+            for &id in &ids {
+                w.update_motion_database(id, BuildStatus::Failed, None, Some(reason))?;
+            }
+            Ok(ids)
+        })
     }
 
     /// How the CMPs changed since motion database `id` was built (added, removed, newer revision).

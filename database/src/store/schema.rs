@@ -70,6 +70,25 @@ pub const MIGRATIONS: &[&str] = &[
     ) STRICT;
     INSERT INTO counters (name, value) VALUES ('cmp_revision', 0);
     "#,
+    // 2: runs streamed while they execute, so that a run whose executor is lost is stored with what arrived.
+    r#"
+    CREATE TABLE run_streams (
+        id              INTEGER PRIMARY KEY AUTOINCREMENT,
+        executor        TEXT NOT NULL,
+        header          TEXT NOT NULL CHECK (json_valid(header)),
+        rows            INTEGER NOT NULL CHECK (rows >= 0),
+        last_time       REAL,
+        last_unix_ms    INTEGER NOT NULL,
+        -- Set when the database stored the stream as an aborted run (its executor lost).
+        run_id          INTEGER UNIQUE REFERENCES runs (id) ON DELETE CASCADE
+    ) STRICT;
+    CREATE TABLE run_stream_chunks (
+        stream_id       INTEGER NOT NULL REFERENCES run_streams (id) ON DELETE CASCADE,
+        first_row       INTEGER NOT NULL,
+        samples         TEXT NOT NULL CHECK (json_valid(samples)),
+        PRIMARY KEY (stream_id, first_row)
+    ) STRICT;
+    "#,
 ];
 
 /// The schema version this code writes and understands.

@@ -11,7 +11,7 @@ use crate::msg::db::{
     self as api, leaf, schema, BuildStatus, CmpRecord, DemonstrationRecord, NewCmp, NewDemonstration, NewRun,
     RunRecord,
 };
-use crate::query::{get_bytes, get_json, QueryError};
+use crate::query::{get_bytes, get_json, get_json_blocking, QueryError};
 
 /// A handle on the database process.
 #[derive(Clone)]
@@ -84,6 +84,35 @@ impl DbClient {
     }
     pub async fn add_run(&self, run: &NewRun) -> Result<RunRecord, QueryError> {
         self.call(leaf::RUN_ADD, &[], Some((schema::RUN, run))).await
+    }
+    /// A run is starting: open its stream (see [`api::RunBegin`]). Blocking, for the executor's writer
+    /// thread (not from a single-threaded async runtime).
+    pub fn begin_run_blocking(&self, begin: &api::RunBegin) -> Result<api::RunStream, QueryError> {
+        get_json_blocking(
+            &self.session,
+            &self.keys.db(leaf::RUN_BEGIN),
+            Some((schema::RUN_BEGIN, begin)),
+            self.timeout,
+        )
+    }
+    /// The next rows of a streamed run; the reply counts the rows the database holds. Blocking, as
+    /// [`DbClient::begin_run_blocking`].
+    pub fn run_chunk_blocking(&self, chunk: &api::RunChunk) -> Result<api::RunChunkAck, QueryError> {
+        get_json_blocking(
+            &self.session,
+            &self.keys.db(leaf::RUN_CHUNK),
+            Some((schema::RUN_CHUNK, chunk)),
+            self.timeout,
+        )
+    }
+    /// Store a streamed run at its end (as [`DbClient::add_run`] does) and drop its stream.
+    pub async fn finish_run(&self, stream: i64, run: NewRun) -> Result<RunRecord, QueryError> {
+        let req = api::FinishRun { stream, run };
+        self.call(leaf::RUN_FINISH, &[], Some((schema::RUN_FINISH, &req))).await
+    }
+    /// The samples of a run the database stored from its stream (its executor was lost before the end).
+    pub async fn run_samples(&self, id: i64) -> Result<crate::msg::executor::RunSamples, QueryError> {
+        self.call::<(), _>(leaf::RUN_SAMPLES, &[("id", &id.to_string())], None).await
     }
     pub async fn run(&self, id: i64) -> Result<RunRecord, QueryError> {
         self.call::<(), _>(leaf::RUN_GET, &[("id", &id.to_string())], None).await

@@ -59,7 +59,7 @@ where
             if !cancel_sent {
                 cancel().await;
             }
-            return Err(QueryError::NoReply { key: format!("{what} (still running)"), timeout: limit });
+            return Err(QueryError::Timeout { key: format!("{what} (still running)"), timeout: limit });
         }
         tokio::time::sleep(Duration::from_millis(50)).await;
     }

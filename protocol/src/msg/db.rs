@@ -5,7 +5,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
-use crate::msg::executor::{Controller, RunOutcome};
+use crate::msg::executor::{Controller, RunOutcome, RunSamples};
 use crate::msg::FieldError;
 
 /// Leaves under `reach/db/` (each a queryable).
@@ -22,6 +22,14 @@ pub mod leaf {
     pub const RUN_GET: &str = "run/get";
     pub const RUN_LIST: &str = "run/list";
     pub const RUN_DELETE: &str = "run/delete";
+    /// A run starting: the executor streams its samples while it runs ([`super::RunBegin`]).
+    pub const RUN_BEGIN: &str = "run/begin";
+    /// The next samples of a streamed run ([`super::RunChunk`]); an empty one is a heartbeat.
+    pub const RUN_CHUNK: &str = "run/chunk";
+    /// A streamed run ended: store it ([`super::FinishRun`]), as `run/add` would.
+    pub const RUN_FINISH: &str = "run/finish";
+    /// The samples of a run the database stored from its stream (its executor was lost).
+    pub const RUN_SAMPLES: &str = "run/samples";
     pub const BUILD_START: &str = "build/start";
     pub const BUILD_STATUS: &str = "build/status";
     pub const BUILD_LIST: &str = "build/list";
@@ -42,6 +50,12 @@ pub mod schema {
     pub const CMPS: &str = "reach/Cmps";
     pub const RUN: &str = "reach/Run";
     pub const RUNS: &str = "reach/Runs";
+    pub const RUN_BEGIN: &str = "reach/RunBegin";
+    pub const RUN_STREAM: &str = "reach/RunStream";
+    pub const RUN_CHUNK: &str = "reach/RunChunk";
+    pub const RUN_CHUNK_ACK: &str = "reach/RunChunkAck";
+    pub const RUN_FINISH: &str = "reach/FinishRun";
+    pub const RUN_SAMPLES: &str = "reach/RunSamples";
     pub const DELETED: &str = "reach/Deleted";
     pub const BUILD_REQUEST: &str = "reach/BuildRequest";
     pub const BUILD_JOB: &str = "reach/BuildJob";
@@ -339,6 +353,58 @@ pub struct RunRecord {
     pub recording: Option<String>,
     pub started_unix_ms: i64,
     pub finished_unix_ms: i64,
+}
+
+/// How often an executor streaming a run sends a chunk when it has no new rows (a heartbeat: the
+/// database's stall check counts from the last chunk).
+pub const STREAM_HEARTBEAT: std::time::Duration = std::time::Duration::from_millis(500);
+
+/// Body of `run/begin`: a run is starting and its samples will follow in chunks, so that the database
+/// can store it — as aborted, with the samples it received — if its executor is lost before the end.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunBegin {
+    /// The liveliness token of the executor process streaming it (`reach/alive/executor/{robot}`): when
+    /// it disappears with the stream still open, the executor is lost.
+    pub executor: String,
+    pub cmp: String,
+    pub controller: Controller,
+    pub time_scale: f64,
+    /// Joints of every sample row.
+    pub dof: usize,
+    /// What the run's `tracking` starts with (the executor's job, gains, push).
+    pub tracking: Value,
+    pub started_unix_ms: i64,
+}
+
+/// Reply of `run/begin`: the stream's id, for `run/chunk` and `run/finish`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunStream {
+    pub stream: i64,
+}
+
+/// Body of `run/chunk`: rows `first_row..first_row + samples.len()` of the stream. Rows the database
+/// already holds are skipped (a chunk sent again after a lost reply is harmless); a gap is refused.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunChunk {
+    pub stream: i64,
+    pub first_row: u64,
+    pub samples: RunSamples,
+}
+
+/// Reply of `run/chunk`: the rows the database holds (durably: the reply follows the commit).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct RunChunkAck {
+    pub stream: i64,
+    pub rows: u64,
+}
+
+/// Body of `run/finish`: the run as `run/add` takes it; the stream's samples are dropped (the run's
+/// recording holds them). If the database had already stored the stream as an aborted run (its executor
+/// seemed lost), that run is replaced by this one, keeping its id.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FinishRun {
+    pub stream: i64,
+    pub run: NewRun,
 }
 
 /// Lifecycle of a motion-database build.

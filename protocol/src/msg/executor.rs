@@ -245,6 +245,65 @@ impl RunSamples {
     pub fn row<'a>(&self, field: &'a [f64], k: usize) -> &'a [f64] {
         &field[k * self.dof..(k + 1) * self.dof]
     }
+
+    /// Append rows `rows` of `src` (same dof). Allocation-free while `self` has the capacity for them
+    /// (the executor hands rows to its database writer this way from the control loop).
+    pub fn extend_from(&mut self, src: &RunSamples, rows: std::ops::Range<usize>) {
+        let d = src.dof;
+        let flat = rows.start * d..rows.end * d;
+        self.seq.extend_from_slice(&src.seq[rows.clone()]);
+        self.time.extend_from_slice(&src.time[rows.clone()]);
+        self.q_desired.extend_from_slice(&src.q_desired[flat.clone()]);
+        self.q.extend_from_slice(&src.q[flat.clone()]);
+        self.tau_commanded.extend_from_slice(&src.tau_commanded[flat.clone()]);
+        self.tau_ff.extend_from_slice(&src.tau_ff[flat]);
+        self.tracking_error.extend_from_slice(&src.tracking_error[rows]);
+    }
+
+    /// Remove every row, keeping the buffers' capacity.
+    pub fn clear(&mut self) {
+        self.seq.clear();
+        self.time.clear();
+        self.q_desired.clear();
+        self.q.clear();
+        self.tau_commanded.clear();
+        self.tau_ff.clear();
+        self.tracking_error.clear();
+    }
+
+    /// Whether every array has the rows the others have (`dof` values a row for the per-joint ones), and
+    /// the values are finite: what a decoded `RunSamples` from the network must satisfy before it is used.
+    pub fn check_shape(&self, dof: usize) -> Result<(), crate::msg::FieldError> {
+        use crate::msg::FieldError;
+        FieldError::check("dof", self.dof, self.dof == dof, &format!("the run's {dof} joints"))?;
+        let n = self.time.len();
+        for (field, len) in [("seq", self.seq.len()), ("tracking_error", self.tracking_error.len())] {
+            FieldError::check(field, format!("{len} rows"), len == n, &format!("{n} rows, as `time` has"))?;
+        }
+        for (field, v) in [
+            ("q_desired", &self.q_desired),
+            ("q", &self.q),
+            ("tau_commanded", &self.tau_commanded),
+            ("tau_ff", &self.tau_ff),
+        ] {
+            FieldError::check(
+                field,
+                format!("{} values", v.len()),
+                v.len() == n * dof,
+                &format!("{n} rows × {dof} joints = {} values", n * dof),
+            )?;
+        }
+        let finite = self
+            .time
+            .iter()
+            .chain(&self.q_desired)
+            .chain(&self.q)
+            .chain(&self.tau_commanded)
+            .chain(&self.tau_ff)
+            .chain(&self.tracking_error)
+            .all(|x| x.is_finite());
+        FieldError::check("samples", "a non-finite value", finite, "finite numbers only")
+    }
 }
 
 /// Table I's row for one run: per joint mean and standard deviation of (q_a − q_d)², and their sums,

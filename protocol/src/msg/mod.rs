@@ -73,6 +73,10 @@ pub mod kind {
     /// A stage this request needs (robot, database, executor, motion database) does not answer or is not
     /// built.
     pub const UNAVAILABLE: &str = "unavailable";
+    /// A stage took the request but did not answer within the timeout the caller asked for (it is there —
+    /// its liveliness token may still be — but stopped, overloaded or stuck). Clients report it for the
+    /// query itself ([`crate::query::QueryError::Timeout`]), and for a job that did not end within its limit.
+    pub const TIMEOUT: &str = "timeout";
     /// The job ran and failed (a run that did not complete, a fit that did not converge).
     pub const FAILED: &str = "failed";
     /// The robot does not offer this (e.g. `reset` on a real robot).
