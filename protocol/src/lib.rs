@@ -8,6 +8,8 @@
 //!   every payload;
 //! - [`session`] and [`cli`]: the session setup and flag set every binary shares, liveliness tokens, and a
 //!   loopback-only session for tests;
+//! - [`access`]: the identities of a deployment, who may do what on which keys, and the zenoh
+//!   configuration (user/password authentication, access control) that enforces it;
 //! - [`query`]: request/reply with JSON bodies and the shared error convention;
 //! - [`client`]: the client of every stage (the robot's synchronous one for control threads, the others
 //!   asynchronous);
@@ -19,6 +21,7 @@
 //!
 //! `docs/protocol.md` documents every key, payload and schema.
 
+pub mod access;
 pub mod cli;
 pub mod client;
 pub mod codec;
