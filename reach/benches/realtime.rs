@@ -51,7 +51,7 @@ fn host_floor(over: &str, seconds: f64) -> FloorReport {
 }
 
 async fn status(world: &World) -> ModeStatus {
-    let req = ModeRequest { mode: None, reset: None };
+    let req = ModeRequest::default();
     get_json(&world.session, &world.keys.mode(), Some((schema::MODE_REQUEST, &req)), Duration::from_secs(5))
         .await
         .expect("the robot's status")

@@ -66,6 +66,48 @@ struct WorldArgs {
     /// (docs/real-robot.md).
     #[arg(long, value_enum, default_value = "sim")]
     robot: RobotSide,
+    /// Turn off authentication and access control (development only): anyone who reaches an endpoint
+    /// may then command the robot. Without it every stage authenticates with its own credentials from
+    /// <DATA_DIR>/access/ and every session refuses what its neighbour may not send; attach with
+    /// <DATA_DIR>/access/observer.json5 (watch) or operator.json5 (start runs). See docs/security.md.
+    #[arg(long)]
+    insecure: bool,
+    #[command(flatten)]
+    tls: TlsArgs,
+}
+
+/// TLS files of a client of a `tls/` router (`reach up --router tls/…`; docs/security.md).
+#[derive(clap::Args, Clone, Debug, Default)]
+struct TlsArgs {
+    /// The CA certificate (PEM) that signed the router's certificate.
+    #[arg(long, value_name = "FILE.pem")]
+    tls_ca: Option<PathBuf>,
+    /// With a mutual-TLS router: this side's certificate (PEM), signed by the router's CA.
+    #[arg(long, value_name = "FILE.pem", requires = "tls_key")]
+    tls_cert: Option<PathBuf>,
+    /// With --tls-cert: its private key (PEM).
+    #[arg(long, value_name = "FILE.pem", requires = "tls_cert")]
+    tls_key: Option<PathBuf>,
+}
+
+impl TlsArgs {
+    fn client(&self) -> anyhow::Result<Option<protocol::access::TlsFiles>> {
+        if self.tls_ca.is_none() && self.tls_cert.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(protocol::access::TlsFiles {
+            root_ca: self.tls_ca.as_deref().map(existing).transpose()?,
+            connect_certificate: self.tls_cert.as_deref().map(existing).transpose()?,
+            connect_private_key: self.tls_key.as_deref().map(existing).transpose()?,
+            ..Default::default()
+        }))
+    }
+}
+
+/// `path`, absolute (the stages run in another directory), or an error if it is not a file.
+fn existing(path: &std::path::Path) -> anyhow::Result<PathBuf> {
+    anyhow::ensure!(path.is_file(), "{}: no such file", path.display());
+    Ok(std::fs::canonicalize(path)?)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -119,7 +161,8 @@ enum Command {
         seed: u64,
     },
     /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
-    /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens).
+    /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens), and
+    /// to a deployment with access control with `--zenoh-config <DATA_DIR>/access/observer.json5`.
     Record {
         #[command(flatten)]
         zenoh: protocol::CommonArgs,
@@ -148,6 +191,22 @@ enum Command {
     Router {
         #[command(flatten)]
         zenoh: protocol::CommonArgs,
+        /// Whose credentials it checks: <DIR>/access/ (created if absent; copy it to every machine that
+        /// runs stages, with `reach up --data-dir`). See docs/security.md.
+        #[arg(long, env = "REACH_DATA", default_value = "reach-data", value_name = "DIR")]
+        data_dir: PathBuf,
+        /// Accept anyone and enforce nothing (development only).
+        #[arg(long)]
+        insecure: bool,
+        /// The router's TLS certificate (PEM) for `tls/` endpoints in --listen.
+        #[arg(long, value_name = "FILE.pem", requires = "tls_key")]
+        tls_cert: Option<PathBuf>,
+        /// Its private key (PEM).
+        #[arg(long, value_name = "FILE.pem", requires = "tls_cert")]
+        tls_key: Option<PathBuf>,
+        /// Mutual TLS: accept only clients whose certificate this CA (PEM) signed.
+        #[arg(long, value_name = "FILE.pem", requires = "tls_cert")]
+        tls_client_ca: Option<PathBuf>,
     },
 }
 
@@ -228,6 +287,11 @@ async fn start(args: &WorldArgs, scenario_dir: Option<&std::path::Path>) -> anyh
         "connect" => vec!["--connect-viewer".to_string()],
         file => vec!["--save".to_string(), file.to_string()],
     });
+    let tls = args.tls.client()?;
+    anyhow::ensure!(
+        tls.is_none() || args.router.as_deref().is_some_and(|r| r.starts_with("tls/")),
+        "--tls-ca / --tls-cert are for a router on a tls/ endpoint (--router tls/HOST:PORT)"
+    );
     let mut options = WorldOptions {
         data_dir: args.data_dir.clone(),
         plant_args,
@@ -236,6 +300,8 @@ async fn start(args: &WorldArgs, scenario_dir: Option<&std::path::Path>) -> anyh
         listen: args.router.is_none().then(|| args.listen.clone()),
         monitor,
         launch: Launch { log_dir: args.log_dir.clone(), network, ..Launch::default() },
+        secure: !args.insecure,
+        tls,
         ..WorldOptions::default()
     };
 
@@ -260,12 +326,20 @@ async fn main() -> anyhow::Result<()> {
             for s in world.stages() {
                 eprintln!("  {:<15} {}", s.name, s.endpoint);
             }
+            match (&world.observer_config, &world.operator_config) {
+                (Some(observer), Some(operator)) => eprintln!(
+                    "access control on: watch with --zenoh-config {} (reach record, monitor, Python), start runs with {}",
+                    observer.display(),
+                    operator.display()
+                ),
+                _ => eprintln!("access control OFF (--insecure): anyone who reaches {attach} may command the robot"),
+            }
             protocol::cli::stop_signal().await;
             world.shutdown();
             Ok(())
         }
         Command::Record { mut zenoh, out, duration } => {
-            if zenoh.connect.is_empty() && zenoh.listen.is_empty() {
+            if zenoh.connect.is_empty() && zenoh.listen.is_empty() && zenoh.zenoh_config.is_none() {
                 zenoh.connect.push("tcp/127.0.0.1:7447".into());
             }
             if let Some(d) = duration {
@@ -316,8 +390,21 @@ async fn main() -> anyhow::Result<()> {
             }
             Ok(())
         }
-        Command::Router { zenoh } => {
-            let router = reach::router::open(&zenoh).await?;
+        Command::Router { zenoh, data_dir, insecure, tls_cert, tls_key, tls_client_ca } => {
+            let access = if insecure {
+                None
+            } else {
+                let credentials = protocol::access::Credentials::load_or_create(&data_dir)?;
+                let tls = protocol::access::TlsFiles {
+                    listen_certificate: tls_cert.as_deref().map(existing).transpose()?,
+                    listen_private_key: tls_key.as_deref().map(existing).transpose()?,
+                    mtls: tls_client_ca.is_some(),
+                    root_ca: tls_client_ca.as_deref().map(existing).transpose()?,
+                    ..Default::default()
+                };
+                Some((credentials, tls))
+            };
+            let router = reach::router::open(&zenoh, access.as_ref()).await?;
             let (zid, listen) = (router.session.zid(), router.listen.join(", "));
             eprintln!("zenoh router {zid} listening on {listen} (Ctrl-C stops it)");
             protocol::cli::stop_signal().await;

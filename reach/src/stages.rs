@@ -11,9 +11,11 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
+use protocol::access::{Credentials, Identity, TlsFiles};
 use protocol::cli::{CommonArgs, ZenohMode};
 use protocol::session::{wait_alive, LoopbackEndpoint};
 use protocol::zenoh::Session;
+use protocol::Keys;
 
 use crate::error::{Error, Result};
 
@@ -129,11 +131,49 @@ pub struct Launch {
     pub log_dir: Option<PathBuf>,
     /// How the stages find each other.
     pub network: Network,
+    /// Authentication and access control (docs/security.md): each stage started with its own zenoh
+    /// configuration; `None`: none (development).
+    pub access: Option<Access>,
 }
 
 impl Default for Launch {
     fn default() -> Self {
-        Self { dir: PathBuf::from("."), log: "warn".into(), log_dir: None, network: Network::Mesh }
+        Self {
+            dir: PathBuf::from("."),
+            log: "warn".into(),
+            log_dir: None,
+            network: Network::Mesh,
+            access: None,
+        }
+    }
+}
+
+/// The access control of a launch: the credentials of its data directory, the deployment's keys (the
+/// policy names them), and behind a TLS router the CA (and client certificate) every client needs.
+#[derive(Clone, Debug)]
+pub struct Access {
+    pub credentials: Credentials,
+    pub keys: Keys,
+    pub tls: Option<TlsFiles>,
+}
+
+impl Access {
+    /// The zenoh configuration of the stage `name` (an [`Identity`]'s username) on `network`, written
+    /// to `<data-dir>/access/<name>.json5`: a peer of the mesh enforcing the policy on what enters it,
+    /// or a client of the router (which enforces it).
+    pub fn stage_config(&self, name: &str, network: &Network) -> Result<PathBuf> {
+        let identity = Identity::from_user(name).filter(|i| i.is_stage()).ok_or_else(|| {
+            Error::Usage(format!("{name} is not a stage with an identity (docs/security.md)"))
+        })?;
+        let config = match network {
+            Network::Mesh => self.credentials.mesh_config(&self.keys, identity),
+            Network::Router(router) => {
+                self.credentials.client_config(identity, std::slice::from_ref(router), self.tls.as_ref())
+            }
+        };
+        self.credentials
+            .write_config(name, &config)
+            .map_err(|e| Error::Zenoh { what: format!("the configuration of {name}"), reason: e.to_string() })
     }
 }
 
@@ -152,6 +192,10 @@ impl Launch {
             }
             Network::Router(router) => (router.clone(), None, self.network.zenoh_args(&[], None)),
         };
+        let mut zenoh = zenoh;
+        if let Some(access) = &self.access {
+            zenoh.zenoh_config = Some(access.stage_config(name, &self.network)?);
+        }
         let mut cmd = Command::new(binary(binary_name)?);
         cmd.args(args).args(zenoh_flags(&zenoh));
         cmd.env("RUST_LOG", &self.log).current_dir(&self.dir).stdin(Stdio::null()).stdout(Stdio::null());

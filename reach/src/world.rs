@@ -1,17 +1,19 @@
 //! The stages of reach as separate processes on this machine (the embedded default): the robot
 //! (plant-sim, lockstep unless asked), the simulated human, the database, the teach recorder, the
-//! executor, the torque learner and the planner. Each connects to those started before it; this process's
-//! own session connects to all.
+//! executor, the torque learner and the planner. This process's session opens first; each stage connects
+//! to it and to those started before it. With [`WorldOptions::secure`] every process authenticates and
+//! every session enforces the access policy (`protocol::access`, docs/security.md).
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
-use protocol::session::open_loopback;
-use protocol::zenoh::Session;
+use protocol::access::{to_zenoh, Credentials, Identity, TlsFiles};
+use protocol::session::{loopback_config, LoopbackEndpoint};
+use protocol::zenoh::{Config, Session};
 use protocol::Keys;
 
 use crate::error::{Error, Result};
-use crate::stages::{wait_all_alive, Launch, Network, Stage};
+use crate::stages::{wait_all_alive, Access, Launch, Network, Stage};
 
 /// The running stages.
 pub struct World {
@@ -30,6 +32,12 @@ pub struct World {
     pub keys: Keys,
     pub data_dir: PathBuf,
     pub launch: Launch,
+    /// The endpoint on loopback where this process listens for the stages (mesh only; held).
+    pub launcher_endpoint: Option<LoopbackEndpoint>,
+    /// `<data-dir>/access/observer.json5` and `operator.json5` when access control is on: the client
+    /// configurations to attach with (docs/security.md).
+    pub observer_config: Option<PathBuf>,
+    pub operator_config: Option<PathBuf>,
 }
 
 /// What to start.
@@ -55,6 +63,12 @@ pub struct WorldOptions {
     /// `["--save", "run.rrd"]` (docs/monitor.md).
     pub monitor: Option<Vec<String>>,
     pub launch: Launch,
+    /// Authenticate every process and enforce the access policy in every session (docs/security.md),
+    /// with the credentials of `<data-dir>/access/` (created on first use). `reach up` and `reach paper`
+    /// turn it on unless `--insecure`.
+    pub secure: bool,
+    /// Behind a TLS router (`tls/` endpoint): the CA and optional client certificate of every client.
+    pub tls: Option<TlsFiles>,
 }
 
 impl Default for WorldOptions {
@@ -69,6 +83,8 @@ impl Default for WorldOptions {
             listen: None,
             monitor: None,
             launch: Launch::default(),
+            secure: false,
+            tls: None,
         }
     }
 }
@@ -80,23 +96,90 @@ impl World {
                 "cannot listen on {listen} behind the router {router}: every process is its client (attach to the router instead)"
             )));
         }
-        // Behind a router, this process connects first: the stages (zenoh clients fail at once when the
-        // router is not there) start only once it answers, and a missing router is one clear error.
-        let router_session = match &o.launch.network {
-            Network::Router(router) => Some(connect_router(&o.launch.network, router).await?),
-            Network::Mesh => None,
-        };
         std::fs::create_dir_all(&o.data_dir).map_err(|source| Error::Io {
             what: "cannot create the data directory",
             path: o.data_dir.clone(),
             source,
         })?;
+        let keys = Keys::default();
+        let mut launch = o.launch.clone();
+        if o.secure {
+            let credentials = Credentials::load_or_create(&o.data_dir)
+                .map_err(|e| Error::Zenoh { what: "the access credentials".into(), reason: e.to_string() })?;
+            launch.access = Some(Access { credentials, keys: keys.clone(), tls: o.tls.clone() });
+        }
+        let config_error = |e: protocol::ProtocolError| Error::Zenoh {
+            what: "this process's configuration".into(),
+            reason: e.to_string(),
+        };
+        // This process opens first and the stages connect to it, so that it accepts every link it has
+        // and knows each neighbour by the name it authenticated with. Behind a router, a missing router is
+        // one clear error before any stage starts (zenoh clients fail at once without it).
+        let (session, launcher_endpoint, attach) = match &launch.network {
+            Network::Router(router) => {
+                let config = || match &launch.access {
+                    Some(a) => to_zenoh(&a.credentials.client_config(
+                        Identity::Launcher,
+                        std::slice::from_ref(router),
+                        a.tls.as_ref(),
+                    ))
+                    .map_err(config_error),
+                    None => protocol::session::zenoh_config(&launch.network.zenoh_args(&[], None))
+                        .map_err(config_error),
+                };
+                (connect_router(router, config).await?, None, router.clone())
+            }
+            Network::Mesh => {
+                let held = LoopbackEndpoint::reserve().map_err(|e| Error::Zenoh {
+                    what: "a loopback endpoint for this process".into(),
+                    reason: e.to_string(),
+                })?;
+                let mut config = match &launch.access {
+                    Some(a) => to_zenoh(&a.credentials.mesh_config(&keys, Identity::Launcher))
+                        .map_err(config_error)?,
+                    None => loopback_config(None, &[]),
+                };
+                let listen: Vec<String> =
+                    std::iter::once(held.to_string()).chain(o.listen.iter().cloned()).collect();
+                config
+                    .insert_json5(
+                        "listen/endpoints",
+                        &serde_json::to_string(&listen).expect("strings serialise"),
+                    )
+                    .map_err(|e| Error::Zenoh {
+                        what: "this process's listen endpoints".into(),
+                        reason: e.to_string(),
+                    })?;
+                let session = protocol::zenoh::open(config).await.map_err(|e| Error::Zenoh {
+                    what: format!("this process's session on {}", listen.join(", ")),
+                    reason: e.to_string(),
+                })?;
+                // People attach where this process listens for them; on an ephemeral port (`:0`, whose
+                // number zenoh does not report) or without one, where the stages reach it.
+                let attach = match &o.listen {
+                    Some(l) if !l.ends_with(":0") => l.clone(),
+                    _ => held.to_string(),
+                };
+                (session, Some(held), attach)
+            }
+        };
+        let (observer_config, operator_config) = match &launch.access {
+            Some(a) => {
+                let write = |who: Identity| {
+                    let c = a.credentials.client_config(who, std::slice::from_ref(&attach), a.tls.as_ref());
+                    a.credentials.write_config(who.user(), &c).map_err(config_error)
+                };
+                (Some(write(Identity::Observer)?), Some(write(Identity::Operator)?))
+            }
+            None => (None, None),
+        };
         let data = absolute(&o.data_dir);
         let data = data
             .to_str()
             .ok_or_else(|| Error::Usage(format!("the data directory {} is not UTF-8", data.display())))?
             .to_string();
-        let l = &o.launch;
+        let l = &launch;
+        let launcher: Vec<String> = launcher_endpoint.iter().map(|e| e.to_string()).collect();
         let mut plant_args = vec!["run".to_string()];
         plant_args.extend(o.plant_args.iter().cloned());
         let fri_endpoint = match &o.fri_bridge {
@@ -112,19 +195,20 @@ impl World {
             None => None,
         };
         let plant_args: Vec<&str> = plant_args.iter().map(String::as_str).collect();
-        let plant = l.start("plant-sim", "plant-sim", &plant_args, &[])?;
+        let plant = l.start("plant-sim", "plant-sim", &plant_args, &launcher)?;
         let bridge = match (&o.fri_bridge, &fri_endpoint) {
             (Some(extra), Some(endpoint)) => {
                 let realtime = o.plant_args.windows(2).any(|w| w[0] == "--clock" && w[1] == "realtime");
                 let mut args = vec!["run", "--fri-listen", endpoint];
                 args.extend(["--clock", if realtime { "realtime" } else { "lockstep" }]);
                 args.extend(extra.iter().map(String::as_str));
-                Some(l.start("fri-bridge", "fri-bridge", &args, std::slice::from_ref(&plant.endpoint))?)
+                let to: Vec<String> = launcher.iter().cloned().chain([plant.endpoint.clone()]).collect();
+                Some(l.start("fri-bridge", "fri-bridge", &args, &to)?)
             }
             _ => None,
         };
         // The robot's endpoints: the plant's, and the bridge's when the robot keys are the bridge's.
-        let mut robot: Vec<String> = vec![plant.endpoint.clone()];
+        let mut robot: Vec<String> = launcher.iter().cloned().chain([plant.endpoint.clone()]).collect();
         robot.extend(bridge.iter().map(|b| b.endpoint.clone()));
         let with_robot = |others: &[&Stage]| -> Vec<String> {
             robot.iter().cloned().chain(others.iter().map(|s| s.endpoint.clone())).collect()
@@ -156,13 +240,6 @@ impl World {
         let planner =
             l.start("planner", "planner", &["run"], &with_robot(&[&database, &executor, &learner]))?;
         let all = with_robot(&[&database, &human, &recorder, &executor, &learner, &planner]);
-        let session = match router_session {
-            Some(s) => s,
-            None => open_loopback(o.listen.as_deref(), &all)
-                .await
-                .map_err(|e| Error::Zenoh { what: "this process's session".into(), reason: e.to_string() })?,
-        };
-        let keys = Keys::default();
         let bridged = bridge.is_some().then_some(("fri-bridge", "lwr"));
         let alive: Vec<String> = [
             ("plant-sim", "lwr"),
@@ -210,7 +287,10 @@ impl World {
             session,
             keys,
             data_dir: o.data_dir.clone(),
-            launch: o.launch.clone(),
+            launch,
+            launcher_endpoint,
+            observer_config,
+            operator_config,
         })
     }
 
@@ -243,10 +323,10 @@ impl World {
 }
 
 /// A client session of the router, retried for 10 s (a router started a moment ago may not listen yet).
-async fn connect_router(network: &Network, router: &str) -> Result<Session> {
+async fn connect_router(router: &str, config: impl Fn() -> Result<Config>) -> Result<Session> {
     let deadline = tokio::time::Instant::now() + Duration::from_secs(10);
     loop {
-        match protocol::session::open(&network.zenoh_args(&[], None)).await {
+        match protocol::zenoh::open(config()?).await {
             Ok(s) => return Ok(s),
             Err(e) if tokio::time::Instant::now() > deadline => {
                 return Err(Error::Zenoh {

@@ -22,7 +22,7 @@ const SECONDS: f64 = 3.0;
 const STALE_BOUND: f64 = 0.8;
 
 async fn status(world: &World) -> ModeStatus {
-    let req = ModeRequest { mode: None, reset: None };
+    let req = ModeRequest::default();
     get_json(&world.session, &world.keys.mode(), Some((schema::MODE_REQUEST, &req)), Duration::from_secs(5))
         .await
         .unwrap()

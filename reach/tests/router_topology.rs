@@ -18,7 +18,7 @@ async fn the_stages_reach_each_other_only_through_the_router() {
     let router_port = reserve_loopback_endpoint();
     let router_endpoint = router_port.to_string();
     let child = Command::new(env!("CARGO_BIN_EXE_reach"))
-        .args(["router", "--listen", &router_endpoint, "--no-multicast-scouting"])
+        .args(["router", "--listen", &router_endpoint, "--no-multicast-scouting", "--insecure"])
         .env("RUST_LOG", "warn")
         .stdin(Stdio::null())
         .spawn()
