@@ -43,7 +43,9 @@ fn bridge_benches(c: &mut Criterion) {
     let first = packet(1, &mut msr_buf).to_vec();
     let Packet::New(seq) = link.accept(&first, from, &mut msr) else { panic!("the first packet") };
     bridge.on_msr(&msr, seq);
-    bridge.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap();
+    bridge
+        .on_mode(&ModeRequest { owner: Some("bench".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+        .unwrap();
     let q: Vec<f64> = (0..DOF).map(|j| 0.1 * j as f64).collect();
     let mut writer = CdrWriter::new();
     let command = RobotCommand::impedance(0, &q, &[50.0; DOF], &[0.7; DOF], &[1.0; DOF]);

@@ -16,6 +16,12 @@
 //! law's torque plus the torque sensors' noise). `gravity` and `massMatrix` are the robot's own model terms
 //! and go out on the `dynamics` key.
 //!
+//! Commands and mode requests pass the robot's guard first (`protocol::robot_side::CommandGuard`, the
+//! plant's too): only the lease holder commands; setpoints that jump or move faster than the joint
+//! velocity limits are refused; a silent holder is held and loses the lease. Reset is forwarded only to a
+//! KRC that marks itself a simulator (`$FRI_TO_INT[SIMULATOR]`, which the lab's KRL program never sets):
+//! on a real arm it is refused.
+//!
 //! The bridge commands only while the KRC is in FRI's command state at a quality of at least
 //! `min_quality`; below it, or when the KRC drops to monitor mode, the bridge holds (reason `link`),
 //! asks the KRL program to stop, and commands nothing again until a client asks for a mode.
@@ -27,7 +33,8 @@ use protocol::msg::robot::{
 };
 use protocol::msg::ErrorReply;
 use protocol::realtime::LatencyHistogram;
-use protocol::robot_side::{check_command, check_length, check_range, CommandError};
+use protocol::robot_side::{check_length, check_range, CommandError, CommandGuard, GuardOptions};
+use std::time::Instant;
 
 /// What the bridge is configured with.
 #[derive(Clone, Debug)]
@@ -48,6 +55,8 @@ pub struct BridgeSettings {
     pub damping_reference: DampingReference,
     /// Real time: silence of the commanding client after which the bridge holds [s].
     pub watchdog_timeout: f64,
+    /// The setpoint limits and the lease watchdog.
+    pub guard: GuardOptions,
 }
 
 impl BridgeSettings {
@@ -83,6 +92,7 @@ impl BridgeSettings {
             min_quality: Self::MIN_QUALITY,
             damping_reference: DampingReference::SetpointVelocity,
             watchdog_timeout: Self::WATCHDOG_TIMEOUT,
+            guard: GuardOptions::default(),
         }
     }
 
@@ -146,6 +156,7 @@ pub struct Bridge {
     reset: Option<PendingReset>,
     reset_tokens: i32,
     send_seq: u16,
+    guard: CommandGuard,
     pub counters: Counters,
     pub latency: LatencyHistogram,
     /// Real time: the bridge's own time per answered cycle ([`ModeStatus::bridge_latency`]).
@@ -163,6 +174,7 @@ impl Bridge {
                 settings.joint_names.len()
             ));
         }
+        let guard = CommandGuard::new(settings.guard);
         Ok(Self {
             settings,
             mode: RobotMode::Hold,
@@ -182,6 +194,7 @@ impl Bridge {
             reset: None,
             reset_tokens: 0,
             send_seq: 0,
+            guard,
             counters: Counters::default(),
             latency: LatencyHistogram::default(),
             own_latency: LatencyHistogram::default(),
@@ -293,13 +306,34 @@ impl Bridge {
         self.tau = [0.0; DOF];
     }
 
-    /// Enter hold with `reason` (already holding: only the reason changes).
+    /// Enter hold with `reason` (already holding: only the reason changes); the lease is freed.
     pub fn hold(&mut self, reason: HoldReason) {
         if self.mode != RobotMode::Hold {
             self.mode = RobotMode::Hold;
             self.latch_hold();
         }
         self.hold_reason = reason;
+        self.guard.follow(self.mode, self.seq);
+    }
+
+    /// Who holds the commanding lease.
+    pub fn lease_owner(&self) -> Option<&str> {
+        self.guard.lease.holder().map(|h| h.owner.as_str())
+    }
+
+    /// The lease holder has been silent for the lease watchdog: hold (reason watchdog), free the lease.
+    /// Returns whether it fired.
+    pub fn lease_watchdog(&mut self, now: Instant) -> bool {
+        if !self.guard.watchdog_due(now) {
+            return false;
+        }
+        tracing::warn!(
+            "lease watchdog: no command from `{}` for {:?}; holding the arm and freeing its lease",
+            self.lease_owner().unwrap_or_default(),
+            self.guard.options().lease_watchdog
+        );
+        self.hold(HoldReason::Watchdog);
+        true
     }
 
     fn set_mode(&mut self, mode: RobotMode) {
@@ -336,14 +370,35 @@ impl Bridge {
         self.reject(reason);
     }
 
-    /// A command from the client (its seq already judged by the clock): installed if the robot accepts
-    /// it, else counted as rejected and the one in effect stays.
+    /// Whether a decoded command comes from the commanding client (the lease holder, or, unleased, a
+    /// client naming no lease), judged before its seq. A refusal is counted; such a command must take no
+    /// effect, not even as a lockstep answer.
+    pub fn admit_sender(&mut self, cmd: &RobotCommand, now: Instant) -> Result<(), CommandError> {
+        let r = self.guard.admit_sender(cmd, now);
+        if let Err(e) = &r {
+            self.reject(e.to_string());
+        }
+        r
+    }
+
+    /// A command from the client (its sender admitted, its seq judged by the clock): installed if the
+    /// robot accepts it (values, mode, the setpoint's jump and velocity), else counted as rejected and
+    /// the one in effect stays.
     pub fn on_command(&mut self, cmd: &RobotCommand) -> Result<(), CommandError> {
-        let checked = check_command(cmd, self.mode, &self.settings.limits, self.settings.max_stiffness);
+        let period = if self.period > 0.0 { self.period } else { 1e-3 };
+        let checked = self.guard.check(
+            cmd,
+            self.mode,
+            &self.q_d,
+            &self.settings.limits,
+            self.settings.max_stiffness,
+            period,
+        );
         if let Err(e) = &checked {
             self.reject(e.to_string());
             return checked;
         }
+        self.guard.accepted(cmd);
         match cmd.kind {
             CommandKind::Step => {}
             CommandKind::Impedance => {
@@ -359,11 +414,15 @@ impl Bridge {
 
     /// A request on the mode key.
     pub fn on_mode(&mut self, req: &ModeRequest) -> Result<ModeOutcome, ErrorReply> {
+        let now = Instant::now();
+        self.guard.admit_mode(req, now)?;
         if let Some(reset) = &req.reset {
             if !self.simulated {
                 return Err(ErrorReply::new(
                     "unsupported",
-                    "reset is simulation only; this bridge's KRC is a real robot (move the arm with a run)",
+                    "reset refused: this bridge drives a real arm (its KRC does not mark itself a simulator in \
+                     $FRI_TO_INT[SIMULATOR]) and reset teleports, which only a simulation can; bring the arm \
+                     to a configuration with a run (the executor's approach) or by hand in teach mode",
                 ));
             }
             if reset.qd.as_ref().is_some_and(|v| v.iter().any(|x| *x != 0.0)) {
@@ -400,7 +459,10 @@ impl Bridge {
             }
             self.set_mode(mode);
         }
-        Ok(ModeOutcome::Done(self.status()))
+        let lease = self.guard.mode_applied(req, self.mode, self.seq, now);
+        let mut status = self.status();
+        self.guard.annotate(&mut status, lease);
+        Ok(ModeOutcome::Done(status))
     }
 
     /// The token of the pending reset if the newest packet shows it done; the bridge then holds there.
@@ -414,11 +476,12 @@ impl Bridge {
         self.mode = RobotMode::Hold;
         self.hold_reason = HoldReason::Requested;
         self.latch_hold();
+        self.guard.follow(self.mode, self.seq);
         Some(pending.token)
     }
 
     pub fn status(&self) -> ModeStatus {
-        ModeStatus {
+        let mut status = ModeStatus {
             mode: self.mode,
             hold_reason: self.hold_reason,
             seq: self.seq,
@@ -432,7 +495,10 @@ impl Bridge {
             wake_lateness: None,
             periods_streamed: self.periods_streamed,
             periods_stale: self.periods_stale,
-        }
+            ..ModeStatus::default()
+        };
+        self.guard.annotate(&mut status, None);
+        status
     }
 
     /// The command packet answering the newest measured-data packet: the command in effect (in the KRC's
@@ -567,6 +633,54 @@ mod tests {
         m
     }
 
+    /// A setpoint one period's legitimate motion away from an arm at `q0` on joint 0 and 0 elsewhere.
+    fn near(q0: f64) -> [f64; DOF] {
+        let mut q = [0.001; DOF];
+        q[0] = q0 + 0.001;
+        q
+    }
+
+    fn take(b: &mut Bridge, owner: &str) -> u64 {
+        let req = ModeRequest { owner: Some(owner.into()), ..ModeRequest::mode(RobotMode::Impedance) };
+        let ModeOutcome::Done(s) = b.on_mode(&req).unwrap() else { panic!("a mode switch is done at once") };
+        s.lease.expect("the reply carries the lease")
+    }
+
+    #[test]
+    fn the_guard_refuses_other_clients_wild_setpoints_and_a_silent_holder() {
+        let mut b = Bridge::new(settings()).unwrap();
+        b.on_msr(&msr(1, InterfaceState::Command, Quality::Perfect, 0.5), 1);
+        let id = take(&mut b, "exec-a");
+        let t = Instant::now();
+        // A second client is refused, naming the holder; its command never reaches the KRC.
+        let e = b
+            .on_mode(&ModeRequest { owner: Some("exec-b".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap_err();
+        assert!(e.kind == "leased" && e.error.contains("exec-a"), "{e:?}");
+        let foreign = RobotCommand::impedance(1, &near(0.5), &[50.0; DOF], &[0.7; DOF], &[0.0; DOF]);
+        assert!(b.admit_sender(&foreign, t).unwrap_err().is_foreign());
+        // The holder's jump is refused; the hold-gain entry stays.
+        let mut jump = RobotCommand { lease: id, ..foreign.clone() };
+        jump.q_desired[0] = 0.7;
+        b.admit_sender(&jump, t).unwrap();
+        assert!(b.on_command(&jump).unwrap_err().is_motion());
+        let s = b.status();
+        assert_eq!((s.commands_rejected, s.commands_rejected_lease, s.commands_rejected_motion), (2, 1, 1));
+        assert_eq!(s.lease_owner.as_deref(), Some("exec-a"));
+        assert_eq!(s.lease, None, "the id is shown to its holder only");
+        let mut c = CmdData::default();
+        b.fill_cmd(&mut c);
+        assert_eq!(c.cmd.jnt_pos[0], 0.5);
+        // Silent past the lease watchdog: hold, reason watchdog, lease free for the next owner.
+        assert!(!b.lease_watchdog(t));
+        assert!(b.lease_watchdog(t + GuardOptions::LEASE_WATCHDOG + std::time::Duration::from_millis(1)));
+        assert_eq!(
+            (b.mode(), b.hold_reason(), b.lease_owner()),
+            (RobotMode::Hold, HoldReason::Watchdog, None)
+        );
+        assert_ne!(take(&mut b, "exec-b"), id);
+    }
+
     #[test]
     fn the_handshake_then_commands_become_fri_joint_impedance() {
         let mut b = Bridge::new(settings()).unwrap();
@@ -581,17 +695,18 @@ mod tests {
         b.on_msr(&msr(2, InterfaceState::Command, Quality::Perfect, 0.5), 2);
         assert!(b.ready() && b.commanding());
         assert_eq!(b.period(), 0.001, "the float32 cycle rounds back to 1 ms");
-        let ModeOutcome::Done(s) =
-            b.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap()
+        let ModeOutcome::Done(s) = b
+            .on_mode(&ModeRequest { owner: Some("test".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap()
         else {
             panic!("a mode switch is done at once")
         };
         assert_eq!(s.mode, RobotMode::Impedance);
-        let cmd = RobotCommand::impedance(2, &[0.6; DOF], &[50.0; DOF], &[0.7; DOF], &[1.5; DOF]);
+        let cmd = RobotCommand::impedance(2, &near(0.5), &[50.0; DOF], &[0.7; DOF], &[1.5; DOF]);
         b.on_command(&cmd).unwrap();
         b.fill_cmd(&mut c);
         assert_eq!(c.cmd.flags, cmd_flags::JOINT_IMPEDANCE);
-        assert_eq!((c.cmd.jnt_pos[3], c.cmd.jnt_stiffness[3], c.cmd.add_jnt_trq[3]), (0.6, 50.0, 1.5));
+        assert_eq!((c.cmd.jnt_pos[3], c.cmd.jnt_stiffness[3], c.cmd.add_jnt_trq[3]), (0.001, 50.0, 1.5));
         let mut s = RobotState::zeroed(DOF);
         b.state_into(&mut s);
         assert_eq!(s.tau_commanded[1], 2.5, "measured torque less the KRC's gravity");
@@ -602,7 +717,8 @@ mod tests {
     fn bad_commands_are_counted_and_change_nothing() {
         let mut b = Bridge::new(settings()).unwrap();
         b.on_msr(&msr(1, InterfaceState::Command, Quality::Perfect, 0.5), 1);
-        b.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap();
+        b.on_mode(&ModeRequest { owner: Some("test".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap();
         let mut bad = RobotCommand::impedance(1, &[0.6; DOF], &[50.0; DOF], &[0.7; DOF], &[0.0; DOF]);
         bad.damping[2] = 2.0;
         assert!(b.on_command(&bad).is_err());
@@ -620,14 +736,17 @@ mod tests {
     fn a_bad_link_holds_and_asks_the_krl_program_to_stop() {
         let mut b = Bridge::new(settings()).unwrap();
         b.on_msr(&msr(1, InterfaceState::Command, Quality::Perfect, 0.5), 1);
-        b.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap();
+        b.on_mode(&ModeRequest { owner: Some("test".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap();
         b.on_msr(&msr(2, InterfaceState::Command, Quality::Bad, 0.52), 2);
         assert_eq!((b.mode(), b.hold_reason()), (RobotMode::Hold, HoldReason::Link));
         let mut c = CmdData::default();
         b.fill_cmd(&mut c);
         assert_eq!(c.krl.int[krl::REQUEST], krl::REQUEST_STOP);
         assert_eq!(c.cmd.jnt_pos[0], 0.52, "held where the arm was when the link went bad");
-        let e = b.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap_err();
+        let e = b
+            .on_mode(&ModeRequest { owner: Some("test".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap_err();
         assert_eq!(e.kind, "unavailable");
         assert!(e.error.contains("quality bad"), "{}", e.error);
         // The link comes back; the bridge asks to start again but commands nothing until asked.
@@ -641,8 +760,9 @@ mod tests {
     fn a_lost_link_latches_the_hold_where_the_arm_is_when_it_comes_back() {
         let mut b = Bridge::new(settings()).unwrap();
         b.on_msr(&msr(1, InterfaceState::Command, Quality::Perfect, 0.5), 1);
-        b.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None }).unwrap();
-        b.on_command(&RobotCommand::impedance(1, &[0.9; DOF], &[50.0; DOF], &[0.7; DOF], &[3.0; DOF]))
+        b.on_mode(&ModeRequest { owner: Some("test".into()), ..ModeRequest::mode(RobotMode::Impedance) })
+            .unwrap();
+        b.on_command(&RobotCommand::impedance(1, &near(0.5), &[50.0; DOF], &[0.7; DOF], &[3.0; DOF]))
             .unwrap();
         b.on_link_lost();
         assert_eq!((b.mode(), b.hold_reason()), (RobotMode::Hold, HoldReason::Link));
@@ -658,10 +778,7 @@ mod tests {
         let mut m = msr(1, InterfaceState::Command, Quality::Perfect, 0.5);
         m.krl.int[krl::SIMULATOR] = 0;
         b.on_msr(&m, 1);
-        let req = ModeRequest {
-            mode: None,
-            reset: Some(protocol::msg::robot::ResetRequest { q: vec![0.1; DOF], qd: None }),
-        };
+        let req = ModeRequest::reset(&[0.1; DOF]);
         assert_eq!(b.on_mode(&req).unwrap_err().kind, "unsupported");
         assert!(!b.info().simulated);
         let m = msr(2, InterfaceState::Command, Quality::Perfect, 0.5);

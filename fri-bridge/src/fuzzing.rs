@@ -38,6 +38,7 @@ pub fn msr_datagram(data: &[u8]) {
         bridge.fill_cmd(&mut cmd);
         let mut buf = [0u8; fri::CMD_SIZE];
         assert_eq!(cmd.encode(&mut buf).len(), fri::CMD_SIZE);
-        let _ = bridge.on_mode(&ModeRequest { mode: Some(RobotMode::Impedance), reset: None });
+        let _ = bridge
+            .on_mode(&ModeRequest { owner: Some("fuzz".into()), ..ModeRequest::mode(RobotMode::Impedance) });
     }
 }

@@ -11,6 +11,7 @@ use fri_bridge::bridge::{Bridge, BridgeSettings};
 use fri_bridge::node::{self, NodeOptions};
 use protocol::msg::robot::{ClockMode, DampingReference};
 use protocol::realtime::RealtimeArgs;
+use protocol::robot_side::GuardArgs;
 use protocol::session::ControlLinkArgs;
 use protocol::CommonArgs;
 
@@ -86,6 +87,8 @@ struct RunArgs {
     #[arg(long, default_value_t = 50.0, value_name = "MS")]
     republish_ms: f64,
     #[command(flatten)]
+    guard: GuardArgs,
+    #[command(flatten)]
     realtime: RealtimeArgs,
     #[command(flatten)]
     link: ControlLinkArgs,
@@ -156,6 +159,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
             Damping::SetpointVelocity => DampingReference::SetpointVelocity,
         },
         watchdog_timeout: positive_ms("watchdog-ms", args.watchdog_ms)?.as_secs_f64(),
+        guard: args.guard.to_options().map_err(anyhow::Error::msg)?,
         ..BridgeSettings::from_model(keys.robot(), &model, clock)
     };
     let bridge = Bridge::new(settings).map_err(anyhow::Error::msg)?;

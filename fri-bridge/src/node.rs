@@ -496,6 +496,11 @@ impl ControlLoop {
             }
             Ok(()) => {
                 let k = self.bridge.seq();
+                if self.bridge.admit_sender(&cmd, arrived).is_err() {
+                    // Not the commanding client's: no effect, not even as a lockstep answer.
+                    self.command = cmd;
+                    return None;
+                }
                 match seq_verdict(cmd.seq, k) {
                     SeqVerdict::Ahead => {
                         self.bridge.reject_undecodable(format!(
@@ -541,6 +546,13 @@ impl ControlLoop {
             match self.rx.recv_timeout(tick) {
                 Ok(Event::Shutdown) | Err(RecvTimeoutError::Disconnected) => return Ok(Waited::Stop),
                 Err(RecvTimeoutError::Timeout) => {
+                    if self.bridge.lease_watchdog(Instant::now()) {
+                        // The KRC keeps waiting for its answer (lockstep), now with the arm held; the
+                        // state shows the hold at once.
+                        self.monitor.on_mode_change();
+                        self.publish();
+                        published = Instant::now();
+                    }
                     if published.elapsed() >= self.options.republish_interval {
                         self.publish();
                         published = Instant::now();
@@ -631,6 +643,10 @@ impl ControlLoop {
         if outcome.watchdog && protocol::robot_side::mode_is_commanded(self.bridge.mode()) {
             tracing::warn!("watchdog: no command for {:?}; holding the arm", self.options.watchdog_timeout);
             self.bridge.hold(HoldReason::Watchdog);
+        }
+        // A holder that took the lease but never streamed (the watchdog above watches streams).
+        if self.bridge.lease_watchdog(Instant::now()) {
+            self.monitor.on_mode_change();
         }
         self.bridge.periods_streamed = self.monitor.periods_streamed;
         self.bridge.periods_stale = self.monitor.periods_stale;

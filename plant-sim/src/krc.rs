@@ -148,6 +148,9 @@ pub struct KrcOptions {
     pub seed: u64,
     /// Instance name in the liveliness token `reach/alive/plant-sim/{instance}`.
     pub instance: String,
+    /// Mark the packets as a simulator's (`$FRI_TO_INT[SIMULATOR]`), so that the bridge offers reset.
+    /// Without the mark this KRC stands in for a real one: the bridge refuses reset, as in the lab.
+    pub simulator_mark: bool,
 }
 
 impl KrcOptions {
@@ -416,7 +419,9 @@ impl Krc {
             _ => 1,
         };
         m.krl.int[krl::RESET_TOKEN] = self.last_reset_token;
-        m.krl.int[krl::SIMULATOR] = krl::SIMULATOR_MARK;
+        if self.options.simulator_mark {
+            m.krl.int[krl::SIMULATOR] = krl::SIMULATOR_MARK;
+        }
         m.intf.timestamp = p.time() as f32;
         m.intf.state = self.program.state.as_u16();
         m.intf.quality = self.quality.quality().as_u16();

@@ -12,6 +12,7 @@ use plant_sim::plant::Plant;
 use plant_sim::PlantArgs;
 use protocol::msg::robot::ClockMode;
 use protocol::realtime::RealtimeArgs;
+use protocol::robot_side::GuardArgs;
 use protocol::session::ControlLinkArgs;
 use protocol::CommonArgs;
 
@@ -87,6 +88,8 @@ struct RunArgs {
     #[arg(long, default_value_t = 50.0, value_name = "MS")]
     republish_ms: f64,
     #[command(flatten)]
+    guard: GuardArgs,
+    #[command(flatten)]
     realtime: RealtimeArgs,
     #[command(flatten)]
     link: ControlLinkArgs,
@@ -115,6 +118,10 @@ struct FriArgs {
     /// Seed of the simulated link's loss and jitter (with --fri).
     #[arg(long, default_value_t = 1)]
     fri_seed: u64,
+    /// Stand in for a real KRC (with --fri): do not mark the packets as a simulator's, so that the bridge
+    /// treats the arm as real and refuses reset, as it does in the lab.
+    #[arg(long)]
+    fri_as_real_krc: bool,
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -160,6 +167,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                 republish_interval: positive_ms("republish-ms", args.republish_ms)?,
                 instance: keys.robot().to_string(),
                 low_latency_link: args.link.low_latency_link,
+                guard: args.guard.to_options().map_err(anyhow::Error::msg)?,
             };
             if let Some(remote) = args.fri.fri {
                 anyhow::ensure!(
@@ -176,6 +184,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
                     jitter: Duration::from_secs_f64(args.fri.fri_jitter_ms / 1e3),
                     seed: args.fri.fri_seed,
                     instance: options.instance,
+                    simulator_mark: !args.fri.fri_as_real_krc,
                 };
                 krc.check()?;
                 let session = protocol::session::open(&args.zenoh).await?;

@@ -15,6 +15,11 @@
 //! waits only when zenoh's queue to a subscriber is full (lockstep's streams block rather than lose a
 //! sample).
 //!
+//! Every command and mode request passes the robot's guard first ([`CommandGuard`]: the lease, the
+//! setpoint's jump and velocity, the lease watchdog), the same one the FRI bridge keeps. Lockstep's
+//! lease watchdog runs on the control thread, which wakes at least every republish interval anyway; it
+//! reads the wall clock only, so a run without a fault steps exactly as before.
+//!
 //! See `docs/protocol.md` for the keys and payloads.
 
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
@@ -22,7 +27,9 @@ use std::sync::{Arc, Mutex, MutexGuard};
 use std::time::{Duration, Instant};
 
 use protocol::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrMessage, CdrWriter};
-use protocol::msg::robot::{ClockMode, Disturbance, ModeRequest, ModeStatus, RobotCommand, RobotState};
+use protocol::msg::robot::{
+    ClockMode, Disturbance, HoldReason, JointLimits, ModeRequest, ModeStatus, RobotCommand, RobotState,
+};
 use protocol::msg::ErrorReply;
 use protocol::realtime::{precise_timers, LatencyHistogram, RESYNC_AFTER_PERIODS};
 use protocol::session::{declare_alive, declare_control_publisher, LOW_LATENCY_MAX_MESSAGE};
@@ -33,7 +40,8 @@ use protocol::Keys;
 
 use crate::plant::Plant;
 use protocol::robot_side::{
-    mode_is_commanded, seq_verdict, serve_info, serve_mode, ModeReply, RealtimeMonitor, SeqVerdict,
+    mode_is_commanded, seq_verdict, serve_info, serve_mode, CommandGuard, GuardOptions, ModeReply,
+    RealtimeMonitor, SeqVerdict,
 };
 
 /// How the node runs the plant.
@@ -50,6 +58,8 @@ pub struct NodeOptions {
     /// The session asks for zenoh's low-latency transport (`--low-latency-link`), whose links carry no
     /// message over [`LOW_LATENCY_MAX_MESSAGE`]: the robot's info must fit.
     pub low_latency_link: bool,
+    /// The setpoint limits and the lease watchdog.
+    pub guard: GuardOptions,
 }
 
 impl Default for NodeOptions {
@@ -60,6 +70,7 @@ impl Default for NodeOptions {
             republish_interval: Duration::from_millis(50),
             instance: protocol::keys::DEFAULT_ROBOT.into(),
             low_latency_link: false,
+            guard: GuardOptions::default(),
         }
     }
 }
@@ -96,7 +107,8 @@ pub async fn serve(
     let lockstep = options.clock == ClockMode::Lockstep;
     let state_pub =
         declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;
-    let core = Arc::new(Mutex::new(ControlLoop::new(plant, state_pub, options.clone())));
+    let limits = info.limits.clone();
+    let core = Arc::new(Mutex::new(ControlLoop::new(plant, state_pub, options.clone(), limits)));
 
     type Sample = protocol::zenoh::sample::Sample;
     let commands = session.declare_subscriber(keys.command());
@@ -199,6 +211,10 @@ fn run_lockstep(core: &Mutex<ControlLoop>, rx: &Receiver<Event>, interval: Durat
             }
             Err(RecvTimeoutError::Disconnected) => return,
         }
+        let mut c = lock(core);
+        if c.lease_watchdog(Instant::now()) {
+            c.publish();
+        }
     }
 }
 
@@ -230,6 +246,9 @@ struct ControlLoop {
     plant: Plant,
     state_pub: Publisher<'static>,
     options: NodeOptions,
+    /// The robot's joint limits as its info states them (what the guard checks setpoints against).
+    limits: Vec<JointLimits>,
+    guard: CommandGuard,
     state: RobotState,
     command: RobotCommand,
     disturbance: Disturbance,
@@ -257,12 +276,19 @@ enum Next {
 }
 
 impl ControlLoop {
-    fn new(plant: Plant, state_pub: Publisher<'static>, options: NodeOptions) -> Self {
+    fn new(
+        plant: Plant,
+        state_pub: Publisher<'static>,
+        options: NodeOptions,
+        limits: Vec<JointLimits>,
+    ) -> Self {
         let dof = plant.dof();
         let monitor = RealtimeMonitor::new(options.watchdog_timeout);
         Self {
             plant,
             state_pub,
+            guard: CommandGuard::new(options.guard),
+            limits,
             options,
             state: RobotState::zeroed(dof),
             command: RobotCommand::default(),
@@ -343,6 +369,12 @@ impl ControlLoop {
             }
             Ok(()) => {
                 let k = self.plant.seq();
+                if let Err(e) = self.guard.admit_sender(&cmd, arrived) {
+                    // Not the commanding client's: it takes no effect, not even as a lockstep step.
+                    self.reject(e.to_string());
+                    self.command = cmd;
+                    return Next::Continue;
+                }
                 match seq_verdict(cmd.seq, k) {
                     SeqVerdict::Ahead => {
                         self.reject(format!("command seq {} is ahead of the robot's state seq {k}", cmd.seq));
@@ -351,9 +383,19 @@ impl ControlLoop {
                     // Lockstep: a resend of an answered state; nothing to do.
                     SeqVerdict::Stale if self.options.clock == ClockMode::Lockstep => Next::Continue,
                     verdict => {
-                        if let Err(e) = self.plant.apply_command(&cmd) {
+                        let checked = self.guard.check(
+                            &cmd,
+                            self.plant.mode(),
+                            &self.plant.target().q_desired,
+                            &self.limits,
+                            self.plant.settings().max_stiffness,
+                            self.plant.period(),
+                        );
+                        match checked.map(|()| self.plant.apply_command(&cmd)) {
+                            Ok(Ok(())) => self.guard.accepted(&cmd),
                             // Counted by the plant; the previous command stays in effect.
-                            self.rejections.warn("command rejected", &e);
+                            Ok(Err(e)) => self.rejections.warn("command rejected", &e),
+                            Err(e) => self.reject(e.to_string()),
                         }
                         if self.options.clock == ClockMode::Realtime {
                             if verdict == SeqVerdict::Current {
@@ -380,6 +422,8 @@ impl ControlLoop {
     }
 
     fn handle_mode(&mut self, req: &ModeRequest) -> Result<ModeStatus, ErrorReply> {
+        let now = Instant::now();
+        self.guard.admit_mode(req, now)?;
         if let Some(reset) = &req.reset {
             self.plant
                 .reset(&reset.q, reset.qd.as_deref())
@@ -390,12 +434,32 @@ impl ControlLoop {
             self.plant.set_mode(mode);
             tracing::info!("mode {}", mode.as_str());
         }
-        Ok(self.status())
+        let lease = self.guard.mode_applied(req, self.plant.mode(), self.plant.seq(), now);
+        let mut status = self.status();
+        self.guard.annotate(&mut status, lease);
+        Ok(status)
+    }
+
+    /// The lease holder has been silent for the lease watchdog: hold (reason watchdog) and free the
+    /// lease. Returns whether it fired.
+    fn lease_watchdog(&mut self, now: Instant) -> bool {
+        if !self.guard.watchdog_due(now) {
+            return false;
+        }
+        let owner = self.guard.lease.holder().map(|h| h.owner.clone()).unwrap_or_default();
+        tracing::warn!(
+            "lease watchdog: no command from `{owner}` for {:?}; holding the arm and freeing its lease",
+            self.options.guard.lease_watchdog
+        );
+        self.plant.hold(HoldReason::Watchdog);
+        self.guard.follow(self.plant.mode(), self.plant.seq());
+        self.monitor.on_mode_change();
+        true
     }
 
     fn status(&self) -> ModeStatus {
         let c = self.plant.counters();
-        ModeStatus {
+        let mut status = ModeStatus {
             mode: self.plant.mode(),
             hold_reason: self.plant.hold_reason(),
             seq: self.plant.seq(),
@@ -409,7 +473,10 @@ impl ControlLoop {
             wake_lateness: self.wake_lateness.summary(),
             periods_streamed: self.monitor.periods_streamed,
             periods_stale: self.monitor.periods_stale,
-        }
+            ..ModeStatus::default()
+        };
+        self.guard.annotate(&mut status, None);
+        status
     }
 
     fn run_realtime(&mut self, rx: &Receiver<Event>) {
@@ -444,8 +511,11 @@ impl ControlLoop {
                     "watchdog: no command for {:?}; holding the arm",
                     self.options.watchdog_timeout
                 );
-                self.plant.hold(protocol::msg::robot::HoldReason::Watchdog);
+                self.plant.hold(HoldReason::Watchdog);
+                self.guard.follow(self.plant.mode(), self.plant.seq());
             }
+            // A holder that took the lease but never streamed (the watchdog above watches streams).
+            self.lease_watchdog(Instant::now());
             self.plant.step();
             self.publish();
             next += period;

@@ -15,7 +15,9 @@ use test_support::session::{connected_to, robot as client};
 fn scripted_run(session: protocol::zenoh::Session) -> Vec<Vec<u8>> {
     let mut c = client(&session);
     let n = c.dof();
-    c.reset(&[0.3, 0.6, -0.2, -1.0, 0.1, 0.7, 0.0]).unwrap();
+    // Start where the scripted setpoints start: the robot refuses a setpoint that jumps from the arm.
+    let q_d0: Vec<f64> = (0..n).map(|j| 0.3 * (j as f64 * 0.4).sin()).collect();
+    c.reset(&q_d0).unwrap();
     c.set_mode(RobotMode::Impedance).unwrap();
     let mut states = Vec::new();
     let mut w = CdrWriter::new();

@@ -15,7 +15,7 @@ use primitives::{Cmp, Dmp, Integrator};
 use protocol::client::DbClient;
 use protocol::msg::db::Provenance;
 use protocol::msg::human::GuideReport;
-use protocol::msg::robot::{ModeRequest, ModeStatus, ResetRequest, RobotState};
+use protocol::msg::robot::{ModeRequest, ModeStatus, RobotState};
 use protocol::msg::teach::DemonstrationStats;
 use protocol::query::get_json;
 use protocol::recording::McapFile;
@@ -51,7 +51,7 @@ fn distance_to_path(samples: &[Vec<f64>], path: &[Vec<f64>]) -> f64 {
 async fn teach(session: &Session, scenario: &Scenario, movement: &str) -> (GuideReport, DemonstrationStats) {
     let keys = Keys::default();
     let m = scenario.movement(movement).unwrap();
-    let reset = ModeRequest { mode: None, reset: Some(ResetRequest { q: m.points[0].clone(), qd: None }) };
+    let reset = ModeRequest::reset(&m.points[0]);
     let _: ModeStatus =
         get_json(session, &keys.mode(), Some(("reach/ModeRequest", &reset)), Duration::from_secs(5))
             .await

@@ -7,7 +7,7 @@ mod common;
 
 use std::time::Duration;
 
-use protocol::msg::robot::{ModeRequest, ModeStatus, ResetRequest, RobotState};
+use protocol::msg::robot::{ModeRequest, ModeStatus, RobotState};
 use protocol::query::{get_json, QueryError};
 use protocol::recording::McapFile;
 use protocol::zenoh::Session;
@@ -59,7 +59,7 @@ async fn misuse_gets_clear_replies_and_loses_no_data() {
     // Put the arm at the start of reach-a, start, and start again.
     let scenario = plant_sim::human::Scenario::load(&common::default_scenario()).unwrap();
     let start_q = scenario.movement("reach-a").unwrap().points[0].clone();
-    let reset = ModeRequest { mode: None, reset: Some(ResetRequest { q: start_q, qd: None }) };
+    let reset = ModeRequest::reset(&start_q);
     let _: ModeStatus =
         get_json(s, &keys.mode(), Some(("reach/ModeRequest", &reset)), Duration::from_secs(5)).await.unwrap();
     query(s, &keys.teach("start"), Some(json!({"name": "cut-short"}))).await.unwrap();

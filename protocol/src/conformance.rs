@@ -2,8 +2,10 @@
 //! bridge — through the robot keys only, and report what it honours.
 //!
 //! Checks: info, state rate and sequence, mode switching, impedance and torque commands, rejection of bad
-//! commands, the watchdog (real time), and on a simulated robot also reset and disturbance. The checker is
-//! the commanding client while it runs: in lockstep it drives the robot's clock.
+//! commands, the robot's guard (the lease refuses a second client, setpoints that jump or move too fast are
+//! refused, the lease watchdog holds a silent holder's arm), the watchdog (real time), reset (a simulated
+//! robot does it, a real one refuses it) and on a simulated robot disturbance. The checker is the
+//! commanding client while it runs: in lockstep it drives the robot's clock.
 
 use std::time::{Duration, Instant};
 
@@ -14,8 +16,11 @@ use crate::client::RobotClient;
 use crate::codec::{encode_cdr, CdrWriter};
 use crate::keys::Keys;
 use crate::msg::robot::{
-    ClockMode, CommandKind, Disturbance, HoldReason, RobotCommand, RobotInfo, RobotMode, RobotState,
+    ClockMode, CommandKind, Disturbance, GuardSettings, HoldReason, ModeStatus, RobotCommand, RobotInfo,
+    RobotMode, RobotState,
 };
+use crate::query::QueryError;
+use crate::robot_side::lease::LEASED;
 
 /// One check's outcome.
 #[derive(Clone, Debug, Serialize)]
@@ -170,12 +175,17 @@ pub fn run(
     check("info", check_info(&info));
     if info.simulated {
         check("reset", check_reset(&mut d, options.start.clone().unwrap_or_else(|| vec![0.0; dof])));
+    } else {
+        check("reset", check_reset_refused(&d));
     }
     check("state_stream", check_stream(&mut d, period));
     check("mode_switching", check_modes(&mut d));
     check("impedance_command", check_impedance(&mut d, &info));
     check("torque_command", check_torque(&mut d, &info));
     check("bad_commands", check_bad_commands(&mut d, &info));
+    check("lease", check_lease(session, keys, &mut d, &info));
+    check("setpoint_limits", check_setpoint_limits(&mut d, &info));
+    check("lease_watchdog", check_lease_watchdog(&mut d, &info));
     if info.simulated {
         check("disturbance", check_disturbance(&mut d, &info));
     }
@@ -316,22 +326,37 @@ fn check_impedance(d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
     d.client.set_mode(RobotMode::Impedance).map_err(|e| e.to_string())?;
     d.sync()?;
     let q0 = d.state().q.clone();
+    let seq0 = d.state().seq;
     let (j, step) = probe(&q0, info, 0.1);
     let mut target = q0.clone();
     target[j] += step;
-    d.run(periods(1.0, info.period), |_, c| impedance_to(c, &target, 1000.0))?;
+    // The setpoint ramps there at half the joint's velocity limit (or the guard's bound, if lower), by the
+    // states' seq, so that it moves as fast in real time, where this client may miss a period, as in
+    // lockstep: a step in one period would be refused as a jump.
+    let guard = d.client.status().map_err(|e| e.to_string())?.guard;
+    let speed = 0.5 * info.limits[j].velocity * guard.map_or(1.0, |g| g.setpoint_velocity_scale.min(1.0));
+    let ramp = step.abs() / speed;
+    let mut q_d = q0.clone();
+    d.run(periods(1.0 + ramp, info.period), |s, c| {
+        let t = s.seq.saturating_sub(seq0) as f64 * info.period;
+        q_d[j] = q0[j] + step * (t / ramp).min(1.0);
+        impedance_to(c, &q_d, 1000.0)
+    })?;
     let s = d.state();
     let err = (s.q[j] - target[j]).abs();
     if err > 0.2 * step.abs() {
         return Err(format!(
-            "joint {j} stepped {step:+.3} rad: still {err:.4} rad away after 1 s at K = 1000"
+            "joint {j} ramped {step:+.3} rad: still {err:.4} rad away 1 s later at K = 1000"
         ));
     }
     // A real bridge may carry setpoints as float32 (FRI does): 1e-6 rad is ~10 float32 ulps at π.
     if (s.q_desired[j] - target[j]).abs() > 1e-6 {
         return Err(format!("state q_desired[{j}] = {} but the command sent {}", s.q_desired[j], target[j]));
     }
-    Ok(format!("joint {j} stepped {step:+.3} rad, within {err:.2e} rad after 1 s at K = 1000 N·m/rad"))
+    Ok(format!(
+        "joint {j} ramped {step:+.3} rad in {:.0} ms, within {err:.2e} rad 1 s later at K = 1000 N·m/rad",
+        ramp * 1e3
+    ))
 }
 
 fn check_torque(d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
@@ -500,9 +525,279 @@ fn check_watchdog(d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
             s.hold_reason
         ));
     }
+    if let Some(owner) = after.lease_owner {
+        return Err(format!("the watchdog held the arm but `{owner}` still holds the lease"));
+    }
     Ok(format!(
-        "silent {wait:?} → damped hold (watchdog {} ms); {} periods counted missed",
+        "silent {wait:?} → damped hold (watchdog {} ms), lease freed; {} periods counted missed",
         info.watchdog_timeout * 1e3,
         after.commands_missed - before.commands_missed
+    ))
+}
+
+/// A real robot refuses reset (it cannot teleport), as `unsupported`.
+fn check_reset_refused(d: &Driver) -> CheckOutcome {
+    let q = d.state().q.clone();
+    let q = if q.is_empty() { vec![0.0; d.client.dof()] } else { q };
+    match d.client.reset(&q) {
+        Ok(s) => Err(format!("a real robot accepted reset (mode now {})", s.mode.as_str())),
+        Err(e) if e.remote().is_some_and(|r| r.kind == crate::msg::kind::UNSUPPORTED) => {
+            Ok(format!("reset refused on a real robot: {e}"))
+        }
+        Err(e) => Err(format!("reset refused, but not as unsupported: {e}")),
+    }
+}
+
+/// The robot's guard settings, which a robot must report in its status.
+fn guard_of(status: &ModeStatus) -> Result<GuardSettings, String> {
+    status.guard.clone().ok_or_else(|| "the robot reports no guard settings (ModeStatus.guard)".into())
+}
+
+/// Poll the status until `done` holds (commands and queries travel separately: a count read at once may
+/// not include the last command sent yet), for at most a second; the last status either way.
+fn settled_status(d: &Driver, done: impl Fn(&ModeStatus) -> bool) -> Result<ModeStatus, String> {
+    let deadline = Instant::now() + Duration::from_secs(1);
+    loop {
+        let s = d.client.status().map_err(|e| e.to_string())?;
+        if done(&s) || Instant::now() >= deadline {
+            return Ok(s);
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Whether `r` is the refusal of a leased robot naming `holder`.
+fn refused_as_leased<T>(r: &Result<T, QueryError>, holder: &str) -> bool {
+    matches!(r, Err(e) if e.remote().is_some_and(|r| r.kind == LEASED && r.error.contains(holder)))
+}
+
+/// One owner at a time: while this checker holds the lease, a second client may neither change the mode
+/// nor reset (refused naming the holder), and its commands — without a lease or with a forged one — are
+/// refused, counted, and change nothing (in lockstep not even the clock). Back in hold the lease is free:
+/// the old id is refused, and the second client may take the lease.
+fn check_lease(session: &Session, keys: &Keys, d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
+    let taken = d.client.set_mode(RobotMode::Impedance).map_err(|e| e.to_string())?;
+    let id = taken.lease.ok_or("impedance was granted with no lease in the reply")?;
+    let holder = d.client.owner().to_string();
+    if taken.lease_owner.as_deref() != Some(holder.as_str()) {
+        return Err(format!(
+            "the lease was granted, but the status names {:?} as its owner",
+            taken.lease_owner
+        ));
+    }
+    let guard = guard_of(&taken)?;
+    let mut other = RobotClient::connect(session, keys, Duration::from_secs(5)).map_err(|e| e.to_string())?;
+    other.set_owner("conformance second client");
+    d.sync()?;
+    let q0 = d.state().q.clone();
+    let refusals = [
+        ("impedance", other.set_mode(RobotMode::Impedance).map(|_| ())),
+        ("hold", other.set_mode(RobotMode::Hold).map(|_| ())),
+        ("reset", other.reset(&q0).map(|_| ())),
+    ];
+    for (what, r) in &refusals {
+        if !refused_as_leased(r, &holder) {
+            return Err(format!(
+                "the second client's {what} while leased: {r:?}, not a refusal naming `{holder}`"
+            ));
+        }
+    }
+    // Its setpoints would be legal ones (half a period's motion at the velocity limit), so that only the
+    // lease refuses them.
+    let (j, step) = probe(
+        &q0,
+        info,
+        0.5 * info.limits[q0.len() - 1].velocity * guard.setpoint_velocity_scale * info.period,
+    );
+    let mut foreign_q = q0.clone();
+    foreign_q[j] += step;
+    let mut foreign = RobotCommand::default();
+    impedance_to(&mut foreign, &foreign_q, 1000.0);
+    let forged = ((id ^ 0x2545_f491_4f6c_dd1d) & ((1 << 53) - 1)) | 1;
+    let before = d.client.status().map_err(|e| e.to_string())?;
+    let seq0 = d.state().seq;
+    let n = periods(0.1, info.period);
+    let (mut sent, mut moved) = (0u32, 0.0_f64);
+    let mut send_error = None;
+    d.run(n, |s, c| {
+        if s.seq > seq0 + 2 {
+            moved = moved.max((s.q_desired[j] - q0[j]).abs());
+        }
+        if s.seq % 4 == 0 {
+            foreign.seq = s.seq;
+            foreign.lease = if sent % 2 == 0 { 0 } else { forged };
+            match other.send(&foreign) {
+                Ok(()) => sent += 1,
+                Err(e) => send_error = Some(e.to_string()),
+            }
+        }
+        impedance_to(c, &q0, 1000.0)
+    })?;
+    if let Some(e) = send_error {
+        return Err(format!("the second client could not send: {e}"));
+    }
+    let end_seq = d.state().seq;
+    let after = settled_status(d, |s| s.commands_rejected_lease >= before.commands_rejected_lease + sent)?;
+    let refused = after.commands_rejected_lease - before.commands_rejected_lease;
+    if refused != sent || after.commands_rejected - before.commands_rejected != sent {
+        return Err(format!(
+            "the second client sent {sent} commands; {refused} refused for the lease, {} rejected in all (last: {:?})",
+            after.commands_rejected - before.commands_rejected,
+            after.last_rejection
+        ));
+    }
+    if moved > 0.5 * step.abs() {
+        return Err(format!(
+            "the second client's setpoint took effect: q_desired[{j}] moved {moved:.2e} rad"
+        ));
+    }
+    if d.lockstep && end_seq != seq0 + n as u64 {
+        return Err(format!(
+            "{n} commands from the holder moved the lockstep clock from {seq0} to {end_seq}: the second client's stepped it"
+        ));
+    }
+    // Released: the old id is refused, the other client may take the lease.
+    let released = d.client.set_mode(RobotMode::Hold).map_err(|e| e.to_string())?;
+    if released.lease_owner.is_some() || d.client.lease().is_some() {
+        return Err(format!("back in hold, the lease is still held by {:?}", released.lease_owner));
+    }
+    d.sync()?;
+    let stale = RobotCommand { seq: d.state().seq, lease: id, ..RobotCommand::step(0) };
+    d.client.send(&stale).map_err(|e| e.to_string())?;
+    let after_stale = settled_status(d, |s| s.commands_rejected_lease > after.commands_rejected_lease)?;
+    if after_stale.commands_rejected_lease != after.commands_rejected_lease + 1 {
+        return Err("a command carrying the released lease was not refused".into());
+    }
+    let next =
+        other.set_mode(RobotMode::Impedance).map_err(|e| format!("the second client, after release: {e}"))?;
+    if next.lease.is_none_or(|l| l == id) {
+        return Err(format!(
+            "after release the second client got lease {:?} (the first was {id:#x})",
+            next.lease
+        ));
+    }
+    other.set_mode(RobotMode::Hold).map_err(|e| e.to_string())?;
+    Ok(format!(
+        "second client's impedance, hold and reset refused naming the holder; its {sent} commands (no lease, \
+         forged lease) refused and counted, setpoint unmoved ({moved:.1e} rad){}; released lease refused; \
+         the second client took a new lease after release",
+        if d.lockstep { ", clock unstepped" } else { "" }
+    ))
+}
+
+/// Setpoints that jump further than the guard's bound, or move faster than the joint's velocity limit
+/// (scaled), are refused, counted apart, and change nothing.
+fn check_setpoint_limits(d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
+    let status = d.client.set_mode(RobotMode::Impedance).map_err(|e| e.to_string())?;
+    let guard = guard_of(&status)?;
+    d.sync()?;
+    let q0 = d.state().q.clone();
+    let n = q0.len();
+    let j = n - 1;
+    let base = RobotCommand::impedance(0, &q0, &vec![1000.0; n], &vec![0.7; n], &vec![0.0; n]);
+    let (_, jump) = probe(&q0, info, 1.5 * guard.max_setpoint_jump);
+    // Within the jump bound, but as fast as it must be refused even when this client missed periods up to
+    // the watchdog (real time): how far the joint may move in that time.
+    let (_, fast) = probe(&q0, info, 0.9 * guard.max_setpoint_jump);
+    let limit = info.limits[j].velocity * guard.setpoint_velocity_scale;
+    let slack = (fast.abs() / limit / info.period).floor();
+    let window = if d.lockstep { 1.0 } else { (info.watchdog_timeout / info.period).ceil() };
+    if slack <= window {
+        return Err(format!(
+            "the guard's bounds cannot be told apart: a {:.3} rad step (0.9 × the jump bound) is within the \
+             velocity limit {limit:.3} rad/s after {slack} periods",
+            fast.abs()
+        ));
+    }
+    let mut cases = Vec::new();
+    for step in [jump, fast] {
+        let mut c = base.clone();
+        c.q_desired[j] += step;
+        cases.push(c);
+    }
+    let before = d.client.status().map_err(|e| e.to_string())?;
+    let mut moved = 0.0_f64;
+    for bad in &cases {
+        let mut first = true;
+        d.run(2, |s, c| {
+            moved = moved.max((s.q_desired[j] - q0[j]).abs());
+            *c = if std::mem::take(&mut first) { bad.clone() } else { base.clone() };
+        })?;
+    }
+    d.run(periods(0.02, info.period), |s, c| {
+        moved = moved.max((s.q_desired[j] - q0[j]).abs());
+        *c = base.clone()
+    })?;
+    let after = settled_status(d, |s| s.commands_rejected_motion >= before.commands_rejected_motion + 2)?;
+    let refused = after.commands_rejected_motion - before.commands_rejected_motion;
+    if refused != 2 || after.commands_rejected - before.commands_rejected != 2 {
+        return Err(format!(
+            "a {jump:+.3} rad jump and a {fast:+.3} rad step in one period: {refused} refused for motion, {} \
+             rejected in all (last: {:?})",
+            after.commands_rejected - before.commands_rejected,
+            after.last_rejection
+        ));
+    }
+    if moved > 1e-3 * guard.max_setpoint_jump {
+        return Err(format!("a refused setpoint took effect: q_desired[{j}] moved {moved:.2e} rad"));
+    }
+    Ok(format!(
+        "a {jump:+.3} rad jump (bound {} rad) and a {fast:+.3} rad step in one period ({:.0} rad/s, limit \
+         {limit:.2}) refused and counted; setpoint unmoved",
+        guard.max_setpoint_jump,
+        fast.abs() / info.period
+    ))
+}
+
+/// A lease holder gone silent (lockstep: it stops answering; real time: it never streamed) loses the
+/// lease after the lease watchdog's wall time, and the arm holds (reason watchdog).
+fn check_lease_watchdog(d: &mut Driver, info: &RobotInfo) -> CheckOutcome {
+    let status = d.client.set_mode(RobotMode::Impedance).map_err(|e| e.to_string())?;
+    let guard = guard_of(&status)?;
+    let id = status.lease.ok_or("impedance was granted with no lease in the reply")?;
+    let timeout = Duration::from_secs_f64(guard.lease_watchdog_timeout);
+    d.sync()?;
+    let q0 = d.state().q.clone();
+    if d.lockstep {
+        d.run(periods(0.02, info.period), |_, c| impedance_to(c, &q0, 1000.0))?;
+    }
+    let silent_since = Instant::now();
+    let deadline = silent_since + timeout + Duration::from_secs(2);
+    let held_after = loop {
+        match d.client.next_state(Duration::from_millis(200)) {
+            Ok(Some(s)) if s.mode == RobotMode::Hold => break silent_since.elapsed(),
+            Ok(_) if Instant::now() < deadline => {}
+            Ok(_) => {
+                return Err(format!(
+                    "silent for {:?} (lease watchdog {timeout:?}): mode {}",
+                    silent_since.elapsed(),
+                    d.state().mode.as_str()
+                ))
+            }
+            Err(e) => return Err(e.to_string()),
+        }
+    };
+    let s = d.state();
+    if s.hold_reason != HoldReason::Watchdog {
+        return Err(format!("held after {held_after:?}, reason {:?} (expected watchdog)", s.hold_reason));
+    }
+    if held_after < timeout.mul_f64(0.9) {
+        return Err(format!("held after {held_after:?}, before the lease watchdog's {timeout:?}"));
+    }
+    let before = d.client.status().map_err(|e| e.to_string())?;
+    if let Some(owner) = before.lease_owner {
+        return Err(format!("the lease watchdog held the arm but `{owner}` still holds the lease"));
+    }
+    d.client
+        .send(&RobotCommand { seq: s.seq, lease: id, ..RobotCommand::step(0) })
+        .map_err(|e| e.to_string())?;
+    let after = settled_status(d, |s| s.commands_rejected_lease > before.commands_rejected_lease)?;
+    if after.commands_rejected_lease != before.commands_rejected_lease + 1 {
+        return Err("a command carrying the lease the watchdog freed was not refused".into());
+    }
+    Ok(format!(
+        "holder silent → damped hold after {:.0} ms (lease watchdog {:.0} ms), lease freed, its id refused",
+        held_after.as_secs_f64() * 1e3,
+        timeout.as_secs_f64() * 1e3
     ))
 }

@@ -3,7 +3,13 @@
 //!
 //! It works the same against the simulated plant and a real robot bridge. In lockstep the caller answers
 //! every state `k` with a command carrying `seq = k`; in real time it answers the newest state it has.
+//!
+//! The commanding modes are leased to one client at a time (`docs/protocol.md`, "Robot guard"): the
+//! client names itself ([`RobotClient::set_owner`]) when it asks for impedance or torque, keeps the lease
+//! id the reply carries, stamps it on every command it sends whose own `lease` is 0, and returns it with
+//! the request that leaves the commanding modes ([`RobotClient::set_mode`] to hold or teach).
 
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use zenoh::handlers::RingChannelHandler;
@@ -15,10 +21,11 @@ use crate::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr
 use crate::error::ProtocolError;
 use crate::keys::Keys;
 use crate::msg::robot::{
-    schema, ClockMode, Disturbance, ModeRequest, ModeStatus, ResetRequest, RobotCommand, RobotInfo,
-    RobotMode, RobotState,
+    schema, ClockMode, Disturbance, ModeRequest, ModeStatus, RobotCommand, RobotInfo, RobotMode, RobotState,
 };
 use crate::query::{get_json_blocking, QueryError};
+use crate::robot_side::lease::LEASED;
+use crate::robot_side::mode_is_commanded;
 use crate::session::declare_control_publisher;
 
 /// Queue length for incoming states: 2 s at 1 kHz, so a briefly busy client loses nothing in lockstep.
@@ -38,6 +45,10 @@ pub struct RobotClient {
     disturbances: Publisher<'static>,
     writer: CdrWriter,
     state: RobotState,
+    /// Who this client is, as the robot shows it to others while this client holds the lease.
+    owner: String,
+    /// The lease this client holds, 0 for none (atomic: the mode requests take `&self`).
+    lease: AtomicU64,
     /// Query timeout for info and mode requests.
     pub query_timeout: Duration,
 }
@@ -76,7 +87,13 @@ impl RobotClient {
             declare_control_publisher(session, keys.disturbance(), cdr_encoding::<Disturbance>(), block)
                 .map_err(zerr)?;
         let dof = info.dof();
+        let program = std::env::current_exe()
+            .ok()
+            .and_then(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "client".into());
         Ok(Self {
+            owner: owner_name(&program, session),
+            lease: AtomicU64::new(0),
             session: session.clone(),
             keys: keys.clone(),
             info,
@@ -91,6 +108,18 @@ impl RobotClient {
 
     pub fn info(&self) -> &RobotInfo {
         &self.info
+    }
+    /// Name this client as the lease's owner (the zenoh session id is added, so that two clients of the
+    /// same name stay apart).
+    pub fn set_owner(&mut self, name: &str) {
+        self.owner = owner_name(name, &self.session);
+    }
+    pub fn owner(&self) -> &str {
+        &self.owner
+    }
+    /// The lease this client holds (as the robot's last reply to it said).
+    pub fn lease(&self) -> Option<u64> {
+        Some(self.lease.load(Ordering::Relaxed)).filter(|l| *l != 0)
     }
     pub fn keys(&self) -> &Keys {
         &self.keys
@@ -159,9 +188,11 @@ impl RobotClient {
         Ok(Some(&self.state))
     }
 
-    /// Send a command (encoded into a reused buffer).
+    /// Send a command (encoded into a reused buffer), carrying the lease this client holds unless the
+    /// command names one itself.
     pub fn send(&mut self, cmd: &RobotCommand) -> Result<(), ProtocolError> {
-        let bytes = encode_cdr(cmd, &mut self.writer);
+        let lease = if cmd.lease == 0 { self.lease.load(Ordering::Relaxed) } else { cmd.lease };
+        let bytes = cmd.encode_with_lease(lease, &mut self.writer);
         self.commands.put(bytes.to_vec()).wait()?;
         Ok(())
     }
@@ -179,18 +210,40 @@ impl RobotClient {
         Ok(())
     }
 
-    fn mode_query(&self, req: &ModeRequest) -> Result<ModeStatus, QueryError> {
-        get_json_blocking(
+    /// A mode request as this client: with its lease if it holds one, with its name when it asks for a
+    /// commanding mode; the reply says whether it holds the lease afterwards.
+    fn mode_query(&self, mut req: ModeRequest) -> Result<ModeStatus, QueryError> {
+        if let Some(lease) = self.lease() {
+            req.lease = Some(lease);
+        }
+        if req.mode.is_some_and(mode_is_commanded) && req.owner.is_none() {
+            req.owner = Some(self.owner.clone());
+        }
+        let reply: Result<ModeStatus, QueryError> = get_json_blocking(
             &self.session,
             &self.keys.mode(),
-            Some((schema::MODE_REQUEST, req)),
+            Some((schema::MODE_REQUEST, &req)),
             self.query_timeout,
-        )
+        );
+        match &reply {
+            Ok(status) => self.lease.store(status.lease.unwrap_or(0), Ordering::Relaxed),
+            // Refused because another client holds the lease: this one does not.
+            Err(e) if e.remote().is_some_and(|r| r.kind == LEASED) => self.lease.store(0, Ordering::Relaxed),
+            Err(_) => {}
+        }
+        reply
     }
 
-    /// Switch the robot's mode.
+    /// Switch the robot's mode. Impedance and torque take the lease (refused, naming the holder, while
+    /// another client holds it); hold and teach release it.
     pub fn set_mode(&self, mode: RobotMode) -> Result<ModeStatus, QueryError> {
-        self.mode_query(&ModeRequest { mode: Some(mode), reset: None })
+        self.mode_query(ModeRequest::mode(mode))
+    }
+
+    /// A mode request as it is (the lease and owner this client holds added as [`RobotClient::set_mode`]
+    /// adds them).
+    pub fn request(&self, req: ModeRequest) -> Result<ModeStatus, QueryError> {
+        self.mode_query(req)
     }
 
     /// Read mode, counters and the last rejection.
@@ -200,6 +253,11 @@ impl RobotClient {
 
     /// Simulation only: teleport the arm to `q` at rest (mode hold).
     pub fn reset(&self, q: &[f64]) -> Result<ModeStatus, QueryError> {
-        self.mode_query(&ModeRequest { mode: None, reset: Some(ResetRequest { q: q.to_vec(), qd: None }) })
+        self.mode_query(ModeRequest::reset(q))
     }
+}
+
+/// `name (zenoh <session id>)`.
+fn owner_name(name: &str, session: &Session) -> String {
+    format!("{name} (zenoh {})", session.zid())
 }

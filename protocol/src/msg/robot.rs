@@ -240,6 +240,10 @@ impl CommandKind {
 pub struct RobotCommand {
     /// The state seq this command answers (lockstep: the plant integrates period `seq` with it).
     pub seq: u64,
+    /// The lease the sender holds (the id the mode reply gave it when it took a commanding mode), 0 for
+    /// none. While a lease is held the robot refuses every command not carrying it; unleased, it takes
+    /// step commands from anyone (lockstep teach and hold) and refuses a lease that is no longer held.
+    pub lease: u64,
     pub kind: CommandKind,
     /// Joint setpoint q_d [rad] (impedance).
     pub q_desired: Vec<f64>,
@@ -262,6 +266,7 @@ impl RobotCommand {
     ) -> Self {
         Self {
             seq,
+            lease: 0,
             kind: CommandKind::Impedance,
             q_desired: q_desired.to_vec(),
             stiffness: stiffness.to_vec(),
@@ -277,6 +282,24 @@ impl RobotCommand {
     pub fn step(seq: u64) -> Self {
         Self { seq, kind: CommandKind::Step, ..Self::default() }
     }
+
+    /// Encode as [`crate::codec::encode_cdr`] does, with `lease` in place of [`RobotCommand::lease`]
+    /// (a client stamps the lease it holds without copying the command). Allocation-free once `w` is warm.
+    pub fn encode_with_lease<'w>(&self, lease: u64, w: &'w mut CdrWriter) -> &'w [u8] {
+        w.begin();
+        self.write_with_lease(lease, w);
+        w.bytes()
+    }
+
+    fn write_with_lease(&self, lease: u64, w: &mut CdrWriter) {
+        w.u64(self.seq);
+        w.u64(lease);
+        w.u8(self.kind as u8);
+        w.f64_seq(&self.q_desired);
+        w.f64_seq(&self.stiffness);
+        w.f64_seq(&self.damping);
+        w.f64_seq(&self.tau_ff);
+    }
 }
 
 impl CdrMessage for RobotCommand {
@@ -284,6 +307,7 @@ impl CdrMessage for RobotCommand {
     const SCHEMA: &'static str = "\
 # reach robot command, answering state `seq`.
 uint64 seq
+uint64 lease              # the sender's lease (the mode reply's `lease`), 0 for none
 uint8 kind                # 0 impedance, 1 torque, 2 step (lockstep advance, no new setpoint)
 float64[] q_desired       # rad (impedance)
 float64[] stiffness       # N.m/rad (impedance)
@@ -291,15 +315,11 @@ float64[] damping         # normalised, 0..1 (impedance)
 float64[] tau_ff          # N.m: additional torque (impedance) or the torque (torque)
 ";
     fn write_fields(&self, w: &mut CdrWriter) {
-        w.u64(self.seq);
-        w.u8(self.kind as u8);
-        w.f64_seq(&self.q_desired);
-        w.f64_seq(&self.stiffness);
-        w.f64_seq(&self.damping);
-        w.f64_seq(&self.tau_ff);
+        self.write_with_lease(self.lease, w);
     }
     fn read_fields(&mut self, r: &mut CdrReader<'_>) -> Result<(), ProtocolError> {
         self.seq = r.u64("seq")?;
+        self.lease = r.u64("lease")?;
         let k = r.u8("kind")?;
         self.kind = CommandKind::from_u8(k).ok_or_else(|| {
             ProtocolError::invalid(Self::TYPE_NAME, format!("kind {k}; expected 0, 1 or 2"))
@@ -448,6 +468,12 @@ impl RobotInfo {
 
 /// Payload of a query on `reach/robot/{robot}/mode` (JSON, schema `reach/ModeRequest`).
 /// An empty payload only reads the status.
+///
+/// The commanding modes (impedance, torque) are leased to one owner at a time: asking for one with an
+/// `owner` while no lease is held takes the lease, and the reply's [`ModeStatus::lease`] is the id every
+/// command must then carry ([`RobotCommand::lease`]). While it is held, only requests carrying that id
+/// change anything (mode, reset); others are refused naming the holder. Leaving the commanding modes
+/// (hold, teach; a watchdog; a lost link) frees it.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModeRequest {
@@ -457,6 +483,23 @@ pub struct ModeRequest {
     /// Simulation only: teleport the arm to a configuration (at rest unless `qd` is given), mode hold.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub reset: Option<ResetRequest>,
+    /// Who asks (shown to others refused while it holds the lease); needed to take a commanding mode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub owner: Option<String>,
+    /// The lease the asker holds, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lease: Option<u64>,
+}
+
+impl ModeRequest {
+    /// Switch to `mode`, with no owner and no lease.
+    pub fn mode(mode: RobotMode) -> Self {
+        Self { mode: Some(mode), ..Self::default() }
+    }
+    /// Simulation only: put the arm at `q` at rest.
+    pub fn reset(q: &[f64]) -> Self {
+        Self { reset: Some(ResetRequest { q: q.to_vec(), qd: None }), ..Self::default() }
+    }
 }
 
 /// Sim-only reset to a configuration.
@@ -501,6 +544,35 @@ pub struct ModeStatus {
     pub periods_streamed: u64,
     #[serde(default)]
     pub periods_stale: u64,
+    /// Who holds the commanding lease, if anyone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lease_owner: Option<String>,
+    /// The lease id, in the reply to the request of its holder only (the id the commands must carry).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lease: Option<u64>,
+    /// Of `commands_rejected`: commands refused because they did not carry the lease in force.
+    #[serde(default)]
+    pub commands_rejected_lease: u32,
+    /// Of `commands_rejected`: setpoints refused for jumping or moving faster than the limits.
+    #[serde(default)]
+    pub commands_rejected_motion: u32,
+    /// What the robot protects itself with (its settings; absent from robots that do not say).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guard: Option<GuardSettings>,
+}
+
+/// What a robot refuses on its own, whoever commands it (see `docs/protocol.md`, "Robot guard").
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GuardSettings {
+    /// Largest change of the setpoint q_d from one accepted command to the next, or from the measured q
+    /// when impedance is entered, per joint [rad].
+    pub max_setpoint_jump: f64,
+    /// Largest setpoint velocity as a fraction of each joint's velocity limit ([`JointLimits::velocity`]):
+    /// |Δq_d| over the periods between the states two commands answer.
+    pub setpoint_velocity_scale: f64,
+    /// Wall time without a command from the lease holder after which the robot holds and frees the
+    /// lease [s] (lockstep's watchdog; in real time the backstop for a holder that never streamed).
+    pub lease_watchdog_timeout: f64,
 }
 
 /// Percentiles of a latency distribution [µs] (10 µs resolution up to 10 ms, exact maximum).
@@ -558,11 +630,14 @@ mod tests {
 
     #[test]
     fn command_round_trips_and_rejects_unknown_kind() {
-        let c = RobotCommand::impedance(7, &[0.1; 7], &[1000.0; 7], &[0.7; 7], &[0.0; 7]);
+        let mut c = RobotCommand::impedance(7, &[0.1; 7], &[1000.0; 7], &[0.7; 7], &[0.0; 7]);
+        c.lease = 0x1234_5678_9abc_def0;
         let mut w = CdrWriter::new();
         let mut bytes = encode_cdr(&c, &mut w).to_vec();
         assert_eq!(decode_cdr::<RobotCommand>(&bytes).unwrap(), c);
-        bytes[12] = 9; // kind sits right after the 8-byte seq (4-byte header + 8)
+        let stamped = c.encode_with_lease(77, &mut w).to_vec();
+        assert_eq!(decode_cdr::<RobotCommand>(&stamped).unwrap(), RobotCommand { lease: 77, ..c.clone() });
+        bytes[20] = 9; // kind sits after the 8-byte seq and lease (4-byte header + 16)
         let err = decode_cdr::<RobotCommand>(&bytes).unwrap_err();
         assert!(err.to_string().contains("kind 9"), "{err}");
     }
@@ -573,5 +648,8 @@ mod tests {
         assert_eq!(r.mode, Some(RobotMode::Teach));
         assert!(serde_json::from_str::<ModeRequest>(r#"{"mode":"fly"}"#).is_err());
         assert!(serde_json::from_str::<ModeRequest>(r#"{"mdoe":"teach"}"#).is_err());
+        let r: ModeRequest =
+            serde_json::from_str(r#"{"mode":"impedance","owner":"executor","lease":5}"#).unwrap();
+        assert_eq!((r.owner.as_deref(), r.lease), (Some("executor"), Some(5)));
     }
 }
