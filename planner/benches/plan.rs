@@ -9,7 +9,6 @@ use std::time::Duration;
 use criterion::{criterion_group, criterion_main, Criterion};
 use motion_db::synthetic::SyntheticLibrary;
 use motion_db::{BuildParameters, MotionDatabase};
-use planner::plan::DemonstrationEnds;
 use planner::search::Search;
 use planner::Planner;
 use protocol::msg::planner::{Endpoint, LevelChoice, PlanRequest};
@@ -18,8 +17,10 @@ fn planner(samples: usize) -> (Planner, Vec<String>) {
     let synthetic = SyntheticLibrary::reaching(samples);
     let demos = synthetic.generate();
     let db = MotionDatabase::build(&synthetic.library(), &BuildParameters::default()).unwrap();
-    let ends = demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
-    (Planner::new(db, ends, None), demos.iter().map(|d| d.name.clone()).collect())
+    let names = demos.iter().map(|d| d.name.clone()).collect();
+    let p = Planner::new(db, demos, None);
+    assert_eq!(p.samples_unavailable(), None);
+    (p, names)
 }
 
 fn plan(c: &mut Criterion) {

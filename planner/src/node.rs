@@ -4,10 +4,10 @@
 //! sequence of eq. 19, the fitted CMP) and the stored CMP's revision.
 //!
 //! The motion database is loaded from the database process once per build (its id from `motion/info`)
-//! and kept in memory, with each demonstration's exact first and last samples (the database's own
-//! sampling of its CMP), so a plan costs one search and two DMP fits.
+//! and kept in memory, with each demonstration's samples (the database's own sampling of its CMP, at the
+//! build's Δ and every κ of the build): its exact first and last samples, and the samples the synthesis
+//! from demonstration segments takes. A plan costs one search, the sequence and two DMP fits.
 
-use std::collections::BTreeMap;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -16,7 +16,7 @@ use motion_db::MotionDatabase;
 use primitives::Cmp;
 use protocol::client::DbClient;
 use protocol::msg::db::{NewCmp, Provenance};
-use protocol::msg::planner::{schema, Endpoint, LevelChoice, PlanReply, PlanRequest};
+use protocol::msg::planner::{schema, Endpoint, LevelChoice, PlanReply, PlanRequest, Synthesis};
 use protocol::msg::robot::RobotInfo;
 use protocol::msg::ErrorReply;
 use protocol::query::{get_json, reply_result, QueryError};
@@ -25,7 +25,7 @@ use protocol::zenoh::query::Parameters;
 use protocol::zenoh::Session;
 use protocol::Keys;
 
-use crate::plan::{DemonstrationEnds, Planner};
+use crate::plan::Planner;
 
 struct Loaded {
     build: i64,
@@ -36,6 +36,7 @@ struct State {
     session: Session,
     keys: Keys,
     db: DbClient,
+    synthesis: Synthesis,
     loaded: tokio::sync::Mutex<Option<Loaded>>,
 }
 
@@ -97,13 +98,13 @@ impl State {
         let bytes =
             self.db.motion_database_bytes().await.map_err(|e| db_error("loading the motion database", e))?;
         let db = MotionDatabase::from_bytes(&bytes).map_err(|e| err("internal", e))?;
-        let mut ends = BTreeMap::new();
+        let mut demonstrations = Vec::with_capacity(info.demonstrations.len());
         for name in &info.demonstrations {
             let rec = self.db.cmp(name).await.map_err(|e| db_error("loading a demonstration's CMP", e))?;
             let cmp = Cmp::from_json(&rec.body.to_string()).map_err(|e| err("internal", e))?;
-            let d = sample_cmp(name, &cmp, db.parameters().sampling_interval_s, &[])
+            let d = sample_cmp(name, &cmp, db.parameters().sampling_interval_s, db.time_scales())
                 .map_err(|e| err("internal", e))?;
-            ends.insert(name.clone(), DemonstrationEnds::of(&d));
+            demonstrations.push(d);
         }
         let limits =
             get_json::<(), RobotInfo>(&self.session, &self.keys.info(), None, Duration::from_millis(500))
@@ -116,7 +117,12 @@ impl State {
             db.level_count(),
             db.sample_count()
         );
-        *slot = Some(Loaded { build: info.id, planner: Planner::new(db, ends, limits) });
+        let mut planner = Planner::new(db, demonstrations, limits);
+        planner.synthesis = self.synthesis;
+        if let Some(why) = planner.samples_unavailable() {
+            tracing::warn!("build {}: no synthesis from demonstration segments: {why}", info.id);
+        }
+        *slot = Some(Loaded { build: info.id, planner });
         Ok(t.elapsed().as_secs_f64() * 1e3)
     }
 
@@ -173,14 +179,16 @@ impl State {
     }
 }
 
-/// Serve `reach/planner/plan` until `shutdown` resolves.
+/// Serve `reach/planner/plan` until `shutdown` resolves, synthesizing with `synthesis`.
 pub async fn serve(
     session: Session,
     keys: Keys,
+    synthesis: Synthesis,
     shutdown: impl std::future::Future<Output = ()>,
 ) -> anyhow::Result<()> {
     let state = Arc::new(State {
         db: DbClient::new(&session, &keys),
+        synthesis,
         session: session.clone(),
         keys: keys.clone(),
         loaded: tokio::sync::Mutex::new(None),
@@ -189,7 +197,7 @@ pub async fn serve(
     let queryable =
         session.declare_queryable(&key).await.map_err(|e| anyhow::anyhow!("declare {key}: {e}"))?;
     let _alive = declare_alive(&session, &keys, "planner", "main").await?;
-    tracing::info!("planner serving {key}");
+    tracing::info!("planner serving {key} (synthesis: {})", synthesis.label());
     let task = tokio::spawn(async move {
         while let Ok(query) = queryable.recv_async().await {
             let state = state.clone();

@@ -1,13 +1,17 @@
 //! Planning one new movement (paper section III-B): resolve the endpoints on a level, find the most
-//! probable node path ([`crate::search`]), turn it into the sequence of eq. 19 and encode that sequence as
-//! a new CMP ([`crate::synthesis`]).
+//! probable node path ([`crate::search`]), turn it into a sequence — eq. 19's node means, or the
+//! demonstrations' own segments ([`crate::segments`]), as [`Planner::synthesis`] says — and encode that
+//! sequence as a new CMP ([`crate::synthesis`]).
 
 use std::collections::BTreeMap;
 
 use motion_db::{Demonstration, Level, MotionDatabase};
-use protocol::msg::planner::{Endpoint, LevelChoice, PathNode, Plan, PlanRequest, SequencePoint, Switch};
+use protocol::msg::planner::{
+    Endpoint, LevelChoice, PathNode, Plan, PlanRequest, SequencePoint, Switch, Synthesis,
+};
 
 use crate::search::Search;
+use crate::segments::{Anchor, DemonstrationSamples};
 use crate::synthesis::synthesize;
 
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -28,6 +32,11 @@ pub enum PlanError {
     NoSuchLevel { level: usize, levels: usize },
     #[error("synthesizing the CMP: {0}")]
     Synthesis(String),
+    #[error(
+        "the synthesis from demonstration segments needs the demonstrations' samples of the build, but {0}: \
+         rebuild the motion database, or plan with node means (eq. 19)"
+    )]
+    SamplesUnavailable(String),
 }
 
 impl PlanError {
@@ -41,6 +50,7 @@ impl PlanError {
             PlanError::KappaNotInDatabase { .. } => "not_learned",
             PlanError::NoPath { .. } | PlanError::NoPathOnLevel { .. } => "no_path",
             PlanError::Synthesis(_) => "failed",
+            PlanError::SamplesUnavailable(_) => "unavailable",
         }
     }
 }
@@ -68,16 +78,32 @@ pub struct Planner {
     pub ends: BTreeMap<String, DemonstrationEnds>,
     /// Joint limits [rad] (lower, upper), when known.
     pub limits: Option<Vec<(f64, f64)>>,
+    /// How a path becomes a movement (default [`Synthesis::DemonstrationSegments`]).
+    pub synthesis: Synthesis,
+    /// The demonstrations' samples the build was made of, or why the given ones are not.
+    samples: Result<DemonstrationSamples, String>,
     search: Search,
 }
 
 impl Planner {
+    /// The planner over `db` with `demonstrations`: each demonstration of the build as the database sampled
+    /// it (`motion_db::sampling::sample_cmp` of its CMP at the build's Δ and κ), which give the exact ends
+    /// and, if they are the build's samples, the synthesis from demonstration segments; if they are not
+    /// (a CMP changed since the build), that synthesis answers `unavailable` saying why, and node means
+    /// still plan.
     pub fn new(
         db: MotionDatabase,
-        ends: BTreeMap<String, DemonstrationEnds>,
+        demonstrations: Vec<Demonstration>,
         limits: Option<Vec<(f64, f64)>>,
     ) -> Self {
-        Self { db, ends, limits, search: Search::default() }
+        let ends = demonstrations.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
+        let samples = DemonstrationSamples::new(&db, demonstrations);
+        Self { db, ends, limits, synthesis: Synthesis::default(), samples, search: Search::default() }
+    }
+
+    /// Why the synthesis from demonstration segments is not available, if it is not.
+    pub fn samples_unavailable(&self) -> Option<&str> {
+        self.samples.as_ref().err().map(String::as_str)
     }
 
     fn known(&self) -> String {
@@ -213,43 +239,55 @@ impl Planner {
                 PathNode { index: i, id: n.id().0, demonstrations: names(n.demonstrations()) }
             })
             .collect();
-        let (demonstrations, switches) = follow(&nodes, &req.from, &req.to);
-
-        // Eq. 19 — (x̄_i, τ̄_i) of every node of the path at the centre of its visit, t_i = t_{i-1} +
-        // (t_d(i-1) + t_d(i)) / 2 — between the exact ends: the start state at t = 0, where a demonstration
-        // enters the first node (t_1 = t_d(1) / 2), and the goal state where it leaves the last one (t_n +
-        // t_d(n) / 2), each with its node's mean torque. A path along one demonstration of the default
-        // scenario timed with its ends in place of the first and last means (at t_1 = 0) came out 2.10 s
-        // against the demonstration's 2.44 s, its start and end squeezed; timed so, 2.49 s.
         let kappas: Vec<(usize, f64)> = if req.all_kappas {
             self.db.time_scales().iter().copied().enumerate().collect()
         } else {
             vec![(kappa_index, self.db.time_scales()[kappa_index])]
         };
-        let torques = |i: usize| -> Vec<Vec<f64>> {
-            let node = level.node(path.nodes[i]);
-            kappas.iter().map(|&(k, _)| node.mean_torque_at(k).to_vec()).collect()
-        };
-        let duration = |i: usize| level.node(path.nodes[i]).mean_duration_s_at(kappa_index);
-        let last = path.nodes.len() - 1;
-        let mut sequence = Vec::with_capacity(path.nodes.len() + 2);
-        sequence.push(SequencePoint { state: from_state.clone(), torques: torques(0), time_s: 0.0 });
-        let mut t = 0.5 * duration(0);
-        for (i, &idx) in path.nodes.iter().enumerate() {
-            if i > 0 {
-                t += 0.5 * (duration(i - 1) + duration(i));
+        let kappa_indices: Vec<usize> = kappas.iter().map(|&(k, _)| k).collect();
+        let (sequence, demonstrations, switches) = match self.synthesis {
+            Synthesis::NodeMeans => {
+                let (demonstrations, mut switches) = follow(&nodes, &req.from, &req.to);
+                let sequence =
+                    node_means(&level, &path.nodes, &from_state, &to_state, &kappa_indices, kappa_index);
+                for w in &mut switches {
+                    w.time_s = sequence[w.at + 1].time_s;
+                }
+                (sequence, demonstrations, switches)
             }
-            sequence.push(SequencePoint {
-                state: level.node(idx).representative(),
-                torques: torques(i),
-                time_s: t,
-            });
-        }
-        sequence.push(SequencePoint {
-            state: to_state.clone(),
-            torques: torques(last),
-            time_s: t + 0.5 * duration(last),
-        });
+            Synthesis::DemonstrationSegments => {
+                let samples =
+                    self.samples.as_ref().map_err(|why| PlanError::SamplesUnavailable(why.clone()))?;
+                let anchor = |e: &Endpoint, d: Option<usize>| match e {
+                    Endpoint::Start(_) => d.map(Anchor::First),
+                    Endpoint::Final(_) => d.map(Anchor::Last),
+                    Endpoint::Q(_) => None,
+                };
+                let (from, to) = (anchor(&req.from, from_demo), anchor(&req.to, to_demo));
+                let stretches = samples.cover(&level, &path.nodes, from, to).ok_or_else(|| {
+                    PlanError::Synthesis(format!(
+                        "no demonstration passes the path's nodes {:?} on level {level_number} in turn",
+                        path.nodes
+                    ))
+                })?;
+                let (sequence, times) =
+                    samples.sequence(&stretches, from, to, &from_state, &to_state, &kappa_indices, req.kappa);
+                let name =
+                    |s: &crate::segments::Stretch| self.db.demonstrations()[s.demonstration()].name.clone();
+                let mut order: Vec<String> = Vec::new();
+                for s in &stretches {
+                    if !order.contains(&name(s)) {
+                        order.push(name(s));
+                    }
+                }
+                let switches = stretches
+                    .windows(2)
+                    .zip(times)
+                    .map(|(w, time_s)| Switch { at: w[1].at, from: name(&w[0]), to: name(&w[1]), time_s })
+                    .collect();
+                (sequence, order, switches)
+            }
+        };
         let kappa_values: Vec<f64> = kappas.iter().map(|&(_, k)| k).collect();
         let synthesized = synthesize(&sequence, req.kappa, &kappa_values)
             .map_err(|e| PlanError::Synthesis(e.to_string()))?;
@@ -265,6 +303,7 @@ impl Planner {
             log_probability: -path.cost,
             demonstrations,
             switches,
+            synthesis: self.synthesis,
             sequence,
             synthesized,
         })
@@ -298,7 +337,49 @@ pub fn unsupported(level: &Level<'_>, path: &[usize], threshold: f64) -> Option<
     })
 }
 
-/// Which demonstrations the path follows and where it switches: stay on the current demonstration while
+/// Eq. 19 — (x̄_i, τ̄_i) of every node of the path at the centre of its visit, t_i = t_{i-1} +
+/// (t_d(i-1) + t_d(i)) / 2 — between the exact ends: the start state at t = 0, where a demonstration enters
+/// the first node (t_1 = t_d(1) / 2), and the goal state where it leaves the last one (t_n + t_d(n) / 2),
+/// each with its node's mean torque. Torques at the build's κ indices `kappas`, durations (and so times) at
+/// `kappa_index`. A path along one demonstration of the default scenario timed with its ends in place of
+/// the first and last means (at t_1 = 0) came out 2.10 s against the demonstration's 2.44 s, its start and
+/// end squeezed; timed so, 2.49 s.
+fn node_means(
+    level: &Level<'_>,
+    path: &[usize],
+    from_state: &[f64],
+    to_state: &[f64],
+    kappas: &[usize],
+    kappa_index: usize,
+) -> Vec<SequencePoint> {
+    let torques = |i: usize| -> Vec<Vec<f64>> {
+        let node = level.node(path[i]);
+        kappas.iter().map(|&k| node.mean_torque_at(k).to_vec()).collect()
+    };
+    let duration = |i: usize| level.node(path[i]).mean_duration_s_at(kappa_index);
+    let last = path.len() - 1;
+    let mut sequence = Vec::with_capacity(path.len() + 2);
+    sequence.push(SequencePoint { state: from_state.to_vec(), torques: torques(0), time_s: 0.0 });
+    let mut t = 0.5 * duration(0);
+    for (i, &idx) in path.iter().enumerate() {
+        if i > 0 {
+            t += 0.5 * (duration(i - 1) + duration(i));
+        }
+        sequence.push(SequencePoint {
+            state: level.node(idx).representative(),
+            torques: torques(i),
+            time_s: t,
+        });
+    }
+    sequence.push(SequencePoint {
+        state: to_state.to_vec(),
+        torques: torques(last),
+        time_s: t + 0.5 * duration(last),
+    });
+    sequence
+}
+
+/// Which demonstrations the path follows and where it switches (with [`Synthesis::NodeMeans`]): stay on the current demonstration while
 /// the nodes are visited by it; at a node it does not visit, switch to one that does (preferring the goal's
 /// demonstration).
 fn follow(nodes: &[PathNode], from: &Endpoint, to: &Endpoint) -> (Vec<String>, Vec<Switch>) {
@@ -324,7 +405,7 @@ fn follow(nodes: &[PathNode], from: &Endpoint, to: &Endpoint) -> (Vec<String>, V
         }
         if let Some(next) = pick(n) {
             if let Some(c) = &current {
-                switches.push(Switch { at: i, from: c.clone(), to: next.clone() });
+                switches.push(Switch { at: i, from: c.clone(), to: next.clone(), time_s: 0.0 });
             }
             if !order.contains(&next) {
                 order.push(next.clone());

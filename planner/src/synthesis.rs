@@ -11,7 +11,7 @@ use protocol::msg::planner::{SequencePoint, Synthesized};
 pub const SAMPLE_INTERVAL: f64 = 0.002;
 
 /// Cubic Hermite on [0, h] from (p0, m0) to (p1, m1) at s ∈ [0, h] (m are slopes per second).
-fn hermite(p0: f64, m0: f64, p1: f64, m1: f64, h: f64, s: f64) -> f64 {
+pub(crate) fn hermite(p0: f64, m0: f64, p1: f64, m1: f64, h: f64, s: f64) -> f64 {
     let u = s / h;
     let (u2, u3) = (u * u, u * u * u);
     (2.0 * u3 - 3.0 * u2 + 1.0) * p0

@@ -11,15 +11,15 @@
 //! level confirms (one node, not connected, or a node too wide), and that level has no supported path at
 //! all (breadth-first over the resolved nodes).
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::VecDeque;
 
 use motion_db::synthetic::SplitMix64;
 use motion_db::{BuildParameters, Demonstration, Level, MotionDatabase, MotionLibrary, TorqueTrajectory};
-use planner::plan::{unsupported, DemonstrationEnds};
+use planner::plan::unsupported;
 use planner::search::Search;
 use planner::{PlanError, Planner};
 use primitives::{Cmp, CmpRunner};
-use protocol::msg::planner::{Endpoint, LevelChoice, Plan, PlanRequest};
+use protocol::msg::planner::{Endpoint, LevelChoice, Plan, PlanRequest, Synthesis};
 
 const DT: f64 = 0.01;
 const KAPPAS: [f64; 2] = [1.0, 2.0];
@@ -106,10 +106,8 @@ fn straight(name: &str, waypoints: &[Vec<f64>]) -> Demonstration {
 /// The planner over the database built (with `parameters`) from `demos`, each demonstration's ends being
 /// its own first and last samples.
 fn planner_with(demos: Vec<Demonstration>, parameters: &BuildParameters) -> Planner {
-    let ends: BTreeMap<String, DemonstrationEnds> =
-        demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
-    let db = MotionDatabase::build(&MotionLibrary::new(demos).unwrap(), parameters).unwrap();
-    Planner::new(db, ends, None)
+    let db = MotionDatabase::build(&MotionLibrary::new(demos.clone()).unwrap(), parameters).unwrap();
+    Planner::new(db, demos, None)
 }
 
 fn planner(demos: Vec<Demonstration>) -> Planner {
@@ -269,10 +267,15 @@ fn check_accepted(p: &mut Planner, req: &PlanRequest, plan: &Plan, context: &str
         assert_eq!(n.demonstrations, names, "{context}: node {}", n.id);
     }
     assert_eq!(unsupported(&level, &path, threshold), None, "{context}");
-    // A switch goes to a demonstration visiting the node, away from one that does not.
+    // Node means: a switch goes to a demonstration visiting the node, away from one that does not.
+    // Demonstration segments: a switch blends across a node both demonstrations visit.
     for s in &plan.switches {
         let at = &plan.path[s.at].demonstrations;
-        assert!(at.contains(&s.to) && !at.contains(&s.from), "{context}: switch {s:?} at {at:?}");
+        let ok = match plan.synthesis {
+            Synthesis::NodeMeans => at.contains(&s.to) && !at.contains(&s.from),
+            Synthesis::DemonstrationSegments => at.contains(&s.to) && at.contains(&s.from),
+        };
+        assert!(ok, "{context}: switch {s:?} at {at:?} ({:?})", plan.synthesis);
     }
 
     // The level: under `auto` the deepest whose plan is accepted; every deeper level refuses on its own.
@@ -329,6 +332,35 @@ fn check_accepted(p: &mut Planner, req: &PlanRequest, plan: &Plan, context: &str
 /// longest here (5-8.5 s, 50-90 nodes through rests) to 38-47 mrad.
 const FIT_TOLERANCE: f64 = 0.08;
 
+/// Both syntheses, the default first: every test of an accepted plan holds for both.
+const SYNTHESES: [Synthesis; 2] = [Synthesis::DemonstrationSegments, Synthesis::NodeMeans];
+
+/// A plan from the start of `d` to its end that never leaves it, synthesized from the demonstrations'
+/// segments, is `d` as the database holds it: every sample's state and torque (at the plan's κ, or at
+/// every κ) bit for bit, sample i at i Δ κ.
+fn assert_reproduces(plan: &Plan, req: &PlanRequest, d: &Demonstration, dt: f64, context: &str) {
+    assert_eq!(plan.synthesis, Synthesis::DemonstrationSegments, "{context}");
+    assert!(plan.switches.is_empty(), "{context}: {:?}", plan.switches);
+    let n = d.phases.len();
+    let dim = d.states.len() / n;
+    let kappas: Vec<f64> = if req.all_kappas { KAPPAS.to_vec() } else { vec![req.kappa] };
+    assert_eq!(plan.sequence.len(), n, "{context}: the sequence against the demonstration's samples");
+    for (i, point) in plan.sequence.iter().enumerate() {
+        assert_eq!(point.state, d.states[i * dim..(i + 1) * dim], "{context}: sample {i}");
+        assert_eq!(point.torques.len(), kappas.len(), "{context}");
+        for (torques, &kappa) in point.torques.iter().zip(&kappas) {
+            let learned = d.torques.iter().find(|t| t.time_scale == kappa).unwrap();
+            assert_eq!(
+                torques[..],
+                learned.torques[i * dim / 2..(i + 1) * dim / 2],
+                "{context}: τ at κ = {kappa}"
+            );
+        }
+        let t = i as f64 * dt * req.kappa;
+        assert!((point.time_s - t).abs() <= 1e-9 * (1.0 + t), "{context}: sample {i} at {} s", point.time_s);
+    }
+}
+
 fn max_abs_difference(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max)
 }
@@ -373,15 +405,80 @@ fn overlapping() -> Planner {
 fn overlapping_demonstrations_plan_at_the_deepest_level_through_edges_and_switch() {
     let mut p = overlapping();
     let deepest = p.db.level_count();
-    for (from, to, first) in [("a", "c", "a"), ("c", "a", "c")] {
-        let req = request(start(from), last(to), LevelChoice::Auto);
-        let plan = p.plan(&req).unwrap_or_else(|e| panic!("{from} → {to}: {e}"));
-        assert_eq!(plan.level, deepest, "a fully built tree connects them at its deepest level");
-        assert_eq!(plan.levels_tried, [deepest]);
-        assert!(!plan.switches.is_empty(), "{from} → {to} must switch demonstration");
-        assert_eq!(plan.demonstrations, [first, to]);
-        check_accepted(&mut p, &req, &plan, &format!("{from} → {to}"));
+    for synthesis in SYNTHESES {
+        p.synthesis = synthesis;
+        for (from, to, first) in [("a", "c", "a"), ("c", "a", "c")] {
+            let context = format!("{from} → {to} ({synthesis:?})");
+            let req = request(start(from), last(to), LevelChoice::Auto);
+            let plan = p.plan(&req).unwrap_or_else(|e| panic!("{context}: {e}"));
+            assert_eq!(plan.synthesis, synthesis);
+            assert_eq!(plan.level, deepest, "a fully built tree connects them at its deepest level");
+            assert_eq!(plan.levels_tried, [deepest]);
+            assert_eq!(
+                plan.switches.len(),
+                1,
+                "{context}: one switch, on the shared stretch: {:?}",
+                plan.switches
+            );
+            assert_eq!(plan.demonstrations, [first, to]);
+            check_accepted(&mut p, &req, &plan, &context);
+        }
     }
+}
+
+#[test]
+fn a_path_along_one_demonstration_is_that_demonstration_sample_for_sample() {
+    let (a, c) = (vec![-0.9, 0.4, 0.2, -0.3], vec![-0.6, -0.8, 0.5, 0.4]);
+    let (q, r) = (vec![0.0, 0.0, 0.0, 0.0], vec![0.5, 0.3, -0.2, 0.1]);
+    let (b, d) = (vec![1.1, 0.9, 0.3, -0.5], vec![0.9, -0.4, -0.9, 0.8]);
+    let demos = vec![straight("a", &[a, q.clone(), r.clone(), b]), straight("c", &[c, q, r, d])];
+    let mut p = planner(demos.clone());
+    for demo in &demos {
+        for (kappa, all_kappas) in [(1.0, false), (2.0, false), (2.0, true)] {
+            let context = format!("{} at κ = {kappa} (all κ: {all_kappas})", demo.name);
+            let req = PlanRequest {
+                kappa,
+                all_kappas,
+                ..request(start(&demo.name), last(&demo.name), LevelChoice::Auto)
+            };
+            let plan = p.plan(&req).unwrap_or_else(|e| panic!("{context}: {e}"));
+            assert_reproduces(&plan, &req, demo, DT, &context);
+            check_accepted(&mut p, &req, &plan, &context);
+        }
+    }
+}
+
+/// Samples that are not the build's (a demonstration's torques learned again after it) make the synthesis
+/// from demonstration segments `unavailable`, saying why, and leave node means planning.
+#[test]
+fn samples_that_are_not_the_builds_are_refused_by_the_segments_and_node_means_still_plan() {
+    let (a, c) = (vec![-0.9, 0.4, 0.2, -0.3], vec![-0.6, -0.8, 0.5, 0.4]);
+    let (q, r) = (vec![0.0, 0.0, 0.0, 0.0], vec![0.5, 0.3, -0.2, 0.1]);
+    let (b, d) = (vec![1.1, 0.9, 0.3, -0.5], vec![0.9, -0.4, -0.9, 0.8]);
+    let demos = vec![straight("a", &[a, q.clone(), r.clone(), b]), straight("c", &[c, q, r, d])];
+    let db = MotionDatabase::build(&MotionLibrary::new(demos.clone()).unwrap(), &BuildParameters::default())
+        .unwrap();
+    let mut relearned = demos.clone();
+    for t in &mut relearned[1].torques[1].torques {
+        *t *= 1.01;
+    }
+    let mut p = Planner::new(db, relearned, None);
+    let why = p.samples_unavailable().expect("torques changed since the build").to_string();
+    assert!(why.contains("torque") && why.contains("κ = 2"), "{why}");
+    let req = request(start("a"), last("c"), LevelChoice::Auto);
+    let e = p.plan(&req).unwrap_err();
+    assert_eq!(e.kind(), "unavailable", "{e}");
+    assert!(e.to_string().contains(&why), "{e}");
+    p.synthesis = Synthesis::NodeMeans;
+    let plan = p.plan(&req).unwrap();
+    check_accepted(&mut p, &req, &plan, "node means over changed samples");
+
+    // A demonstration of the build whose samples are not given at all.
+    let db = MotionDatabase::build(&MotionLibrary::new(demos.clone()).unwrap(), &BuildParameters::default())
+        .unwrap();
+    let p = Planner::new(db, demos[..1].to_vec(), None);
+    let why = p.samples_unavailable().expect("c's samples missing");
+    assert!(why.contains("c is in the build"), "{why}");
 }
 
 #[test]
@@ -742,13 +839,12 @@ fn random_request(rng: &mut SplitMix64, from: Endpoint, to: Endpoint) -> PlanReq
 }
 
 /// Plans `req`: an accepted plan must have every property of [`check_accepted`], a refusal must be
-/// `no_path` naming the deepest level and a reason the deepest level confirms. Returns the plan's level
-/// or the refusal.
-fn plan_and_check(p: &mut Planner, req: &PlanRequest, context: &str) -> Result<usize, PlanError> {
+/// `no_path` naming the deepest level and a reason the deepest level confirms.
+fn plan_and_check(p: &mut Planner, req: &PlanRequest, context: &str) -> Result<Plan, PlanError> {
     match p.plan(req) {
         Ok(plan) => {
             check_accepted(p, req, &plan, context);
-            Ok(plan.level)
+            Ok(plan)
         }
         Err(e) => {
             let deepest = p.db.level_count();
@@ -765,6 +861,7 @@ fn plan_and_check(p: &mut Planner, req: &PlanRequest, context: &str) -> Result<u
 /// generator goes on to draw the case's requests.
 struct MixedCase {
     p: Planner,
+    demos: Vec<Demonstration>,
     names: Vec<String>,
     routes: Vec<Vec<usize>>,
     q_samples: Vec<Vec<f64>>,
@@ -791,62 +888,79 @@ fn mixed_case(case: u64) -> MixedCase {
     let capped = case % 3 == 2 && full > 3;
     if capped {
         let max_levels = 2 + rng.below(full - 2) as u32;
-        p = planner_with(demos, &BuildParameters { max_levels, ..BuildParameters::default() });
+        p = planner_with(demos.clone(), &BuildParameters { max_levels, ..BuildParameters::default() });
     }
-    MixedCase { p, names, routes, q_samples, capped, full, rng }
+    MixedCase { p, demos, names, routes, q_samples, capped, full, rng }
 }
 
 #[test]
 fn property_every_accepted_plan_is_connected_resolved_deepest_and_reaches_the_goal() {
     let (mut plans, mut accepted, mut shared_hub_pairs, mut coarser) = (0, 0, 0, 0);
+    let (mut own, mut reproduced) = (0, 0);
     for case in 0..CASES {
-        let MixedCase { mut p, names, routes, q_samples, capped, full, mut rng } = mixed_case(case);
+        let MixedCase { mut p, demos, names, routes, q_samples, capped, full, mut rng } = mixed_case(case);
         let deepest = p.db.level_count();
-        let mut tally = |outcome: &Result<usize, PlanError>| {
+        let mut tally = |outcome: &Result<Plan, PlanError>| {
             plans += 1;
             accepted += usize::from(outcome.is_ok());
-            coarser += usize::from(outcome.as_ref().is_ok_and(|&l| l < deepest));
+            coarser += usize::from(outcome.as_ref().is_ok_and(|plan| plan.level < deepest));
         };
-        for (i, a) in names.iter().enumerate() {
-            for (j, b) in names.iter().enumerate() {
-                let context = format!(
-                    "case {case} ({} joints, {deepest} levels of {full}, routes {routes:?}): start {a} → final {b}",
-                    p.db.dof()
-                );
-                let req = random_request(&mut rng, start(a), last(b));
-                let outcome = plan_and_check(&mut p, &req, &context);
-                tally(&outcome);
-                // In a fully built tree a demonstration is a movement the database supports; so is a path
-                // over a hub two demonstrations share (their samples there are identical: one node on
-                // every level), unless the first starts where the second ends (one node).
-                let shares =
-                    routes[i].iter().any(|h| routes[j].contains(h)) && routes[i].first() != routes[j].last();
-                if !capped && (i == j || shares) {
-                    if let Err(e) = outcome {
-                        panic!("{context}: refused: {e}");
+        for synthesis in SYNTHESES {
+            p.synthesis = synthesis;
+            for (i, a) in names.iter().enumerate() {
+                for (j, b) in names.iter().enumerate() {
+                    let context = format!(
+                        "case {case} ({} joints, {deepest} levels of {full}, routes {routes:?}, {synthesis:?}): \
+                         start {a} → final {b}",
+                        p.db.dof()
+                    );
+                    let req = random_request(&mut rng, start(a), last(b));
+                    let outcome = plan_and_check(&mut p, &req, &context);
+                    tally(&outcome);
+                    // In a fully built tree a demonstration is a movement the database supports; so is a
+                    // path over a hub two demonstrations share (their samples there are identical: one node
+                    // on every level), unless the first starts where the second ends (one node).
+                    let shares = routes[i].iter().any(|h| routes[j].contains(h))
+                        && routes[i].first() != routes[j].last();
+                    if !capped && (i == j || shares) {
+                        if let Err(e) = &outcome {
+                            panic!("{context}: refused: {e}");
+                        }
+                        shared_hub_pairs += usize::from(i != j);
                     }
-                    shared_hub_pairs += usize::from(i != j);
+                    // A demonstration's own movement that never leaves it (the cover with the fewest
+                    // switches has none) is that demonstration, sample for sample.
+                    if let (true, Synthesis::DemonstrationSegments, Ok(plan)) = (i == j, synthesis, &outcome)
+                    {
+                        own += 1;
+                        if plan.switches.is_empty() {
+                            assert_reproduces(plan, &req, &demos[i], DT, &context);
+                            reproduced += 1;
+                        }
+                    }
+                    let context = format!("case {case} ({synthesis:?}): final {a} → start {b}");
+                    let req = random_request(&mut rng, last(a), start(b));
+                    tally(&plan_and_check(&mut p, &req, &context));
+                    let context = format!("case {case} ({synthesis:?}): q on {a} → q on {b}");
+                    let req = random_request(
+                        &mut rng,
+                        Endpoint::Q(q_samples[i].clone()),
+                        Endpoint::Q(q_samples[j].clone()),
+                    );
+                    tally(&plan_and_check(&mut p, &req, &context));
                 }
-                let context = format!("case {case}: final {a} → start {b}");
-                let req = random_request(&mut rng, last(a), start(b));
-                tally(&plan_and_check(&mut p, &req, &context));
-                let context = format!("case {case}: q on {a} → q on {b}");
-                let req = random_request(
-                    &mut rng,
-                    Endpoint::Q(q_samples[i].clone()),
-                    Endpoint::Q(q_samples[j].clone()),
-                );
-                tally(&plan_and_check(&mut p, &req, &context));
             }
         }
     }
     eprintln!(
         "{CASES} libraries, {plans} plans, {accepted} accepted ({coarser} on a level above the deepest), \
-         {shared_hub_pairs} across a shared hub"
+         {shared_hub_pairs} across a shared hub; {reproduced} of {own} demonstrations' own movements \
+         reproduced sample for sample"
     );
-    // The generator must exercise both outcomes and switches between demonstrations.
+    // The generator must exercise both outcomes, switches between demonstrations, and reproductions.
     assert!(accepted > plans / 5 && accepted < plans, "{accepted} of {plans} accepted");
-    assert!(shared_hub_pairs >= CASES as usize, "{shared_hub_pairs} plans across a shared hub");
+    assert!(shared_hub_pairs >= 2 * CASES as usize, "{shared_hub_pairs} plans across a shared hub");
+    assert!(reproduced >= CASES as usize, "{reproduced} of {own} reproduced");
 }
 
 #[test]
@@ -858,9 +972,12 @@ fn property_disjoint_corridors_are_no_path() {
         let names: Vec<String> = demos.iter().map(|d| d.name.clone()).collect();
         let mut p = planner(demos);
         let deepest = p.db.level_count();
-        for a in &names {
-            for b in &names {
-                let context = format!("case {case} ({} joints): {a} → {b}", p.db.dof());
+        for (a, b, synthesis) in
+            names.iter().flat_map(|a| names.iter().flat_map(move |b| SYNTHESES.map(|s| (a, b, s))))
+        {
+            p.synthesis = synthesis;
+            {
+                let context = format!("case {case} ({} joints, {synthesis:?}): {a} → {b}", p.db.dof());
                 if a == b {
                     let req = random_request(&mut rng, start(a), last(b));
                     if let Err(e) = plan_and_check(&mut p, &req, &context) {

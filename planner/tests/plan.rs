@@ -1,10 +1,7 @@
 //! The planner's search and plan in process, without zenoh, on small synthetic libraries whose geometry is
 //! known: two demonstrations that share a stretch (the paper's intersecting reaches), and one far from both.
 
-use std::collections::BTreeMap;
-
 use motion_db::{BuildParameters, Demonstration, MotionDatabase, MotionLibrary, TorqueTrajectory};
-use planner::plan::DemonstrationEnds;
 use planner::search::Search;
 use planner::Planner;
 use protocol::msg::planner::{Endpoint, LevelChoice, PlanRequest};
@@ -52,10 +49,9 @@ fn planner() -> Planner {
         demonstration("b", &[[0.0, 0.6], [0.4, 0.0], [0.8, 0.0], [1.2, 0.6]]),
         demonstration("far", &[[3.0, 3.0], [4.0, 3.0]]),
     ];
-    let ends: BTreeMap<String, DemonstrationEnds> =
-        demos.iter().map(|d| (d.name.clone(), DemonstrationEnds::of(d))).collect();
-    let db = MotionDatabase::build(&MotionLibrary::new(demos).unwrap(), &BuildParameters::default()).unwrap();
-    Planner::new(db, ends, Some(vec![(-5.0, 5.0); 2]))
+    let db = MotionDatabase::build(&MotionLibrary::new(demos.clone()).unwrap(), &BuildParameters::default())
+        .unwrap();
+    Planner::new(db, demos, Some(vec![(-5.0, 5.0); 2]))
 }
 
 fn request(from: Endpoint, to: Endpoint) -> PlanRequest {

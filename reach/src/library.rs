@@ -12,7 +12,7 @@ use std::collections::BTreeMap;
 use protocol::client::{ExecutorClient, PlannerClient};
 use protocol::msg::executor::{Controller, RunOptions, RunSamples};
 use protocol::msg::kind;
-use protocol::msg::planner::{Endpoint, LevelChoice, PlanReply, PlanRequest};
+use protocol::msg::planner::{Endpoint, LevelChoice, PlanReply, PlanRequest, Synthesis};
 use protocol::msg::JobStatus;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -21,7 +21,10 @@ use crate::error::{Error, Result};
 use crate::figures::{JointPath, PathKind};
 
 /// The columns of `synthesis.csv`.
-pub const SYNTHESIS_HEADER: &str = "from,to,kappa,status,level,nodes,switches,sum_mean,demo_sum_mean";
+/// `synthesis` names how the planner made the movement (`protocol::msg::planner::Synthesis::label`:
+/// `demonstration_segments`, or `node_means` for eq. 19).
+pub const SYNTHESIS_HEADER: &str =
+    "from,to,kappa,status,level,nodes,switches,sum_mean,demo_sum_mean,synthesis";
 /// The columns of `configurations.csv` (`start` and `goal` are joint angles [rad] separated by spaces).
 pub const CONFIGURATIONS_HEADER: &str =
     "index,near_start,near_goal,status,level,nodes,switches,sum_mean,demo_sum_mean,start,goal";
@@ -59,18 +62,19 @@ impl Status {
     }
 }
 
-/// The plan a pair got: its level, how many nodes and switches.
+/// The plan a pair got: its level, how many nodes and switches, and how it was synthesized.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Planned {
     pub level: usize,
     pub nodes: usize,
     pub switches: usize,
+    pub synthesis: Synthesis,
 }
 
 impl Planned {
     pub fn of(reply: &PlanReply) -> Self {
         let p = &reply.plan;
-        Planned { level: p.level, nodes: p.path.len(), switches: p.switches.len() }
+        Planned { level: p.level, nodes: p.path.len(), switches: p.switches.len(), synthesis: p.synthesis }
     }
 }
 
@@ -143,7 +147,7 @@ pub fn synthesis_csv(rows: &[PairRow]) -> String {
     for r in rows {
         let p = r.plan;
         s += &format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{}\n",
             r.from,
             r.to,
             field(r.kappa),
@@ -153,6 +157,7 @@ pub fn synthesis_csv(rows: &[PairRow]) -> String {
             field(p.map(|p| p.switches)),
             field(r.sum_mean.map(|v| format!("{v:.4}"))),
             field(r.demo_sum_mean.map(|v| format!("{v:.4}"))),
+            field(p.map(|p| p.synthesis.label())),
         );
     }
     s
@@ -196,12 +201,17 @@ pub fn summary(r: &LibraryResult) -> String {
         pairs.entry((row.from.as_str(), row.to.as_str())).or_default().push(row);
     }
     let found: Vec<&Vec<&PairRow>> = pairs.values().filter(|rows| rows[0].plan.is_some()).collect();
+    let mut syntheses: Vec<&str> =
+        r.pairs.iter().chain(&r.resynthesized).filter_map(|p| Some(p.plan?.synthesis.label())).collect();
+    syntheses.sort_unstable();
+    syntheses.dedup();
     let mut s = format!(
         "## The library: every pair synthesized\n\n{n} demonstrations ({}), {} ordered pairs (start of one → end \
-         of another), C_low + τ_ff ({}) at κ = {:?}; every row in `synthesis.csv`, the paths in \
-         `fig_library.png`.\n\n",
+         of another), synthesized by {}, C_low + τ_ff ({}) at κ = {:?}; every row in `synthesis.csv`, the \
+         paths in `fig_library.png`.\n\n",
         r.demonstrations.join(", "),
         pairs.len(),
+        if syntheses.is_empty() { "(none planned)".to_string() } else { syntheses.join(" and ") },
         r.method,
         r.kappas,
     );
@@ -268,8 +278,8 @@ pub fn summary(r: &LibraryResult) -> String {
     floor.sort_by(f64::total_cmp);
     if !floor.is_empty() {
         s += &format!(
-            "- **Eq. 19's own error**: each demonstration synthesized from its own start to its own end (its own \
-             nodes, no switch; `resynthesis.csv`) at κ = 1, Σ / the demonstration's Σ over {} of {}: min {:.2}, \
+            "- **The synthesis's own error**: each demonstration synthesized from its own start to its own end \
+             (its own nodes; `resynthesis.csv`) at κ = 1, Σ / the demonstration's Σ over {} of {}: min {:.2}, \
              median {:.2}, max {:.2}. What the pairs add to it is the switch.\n",
             floor.len(),
             r.resynthesized.len(),
@@ -382,13 +392,10 @@ async fn run_synthesized(
 }
 
 /// A synthesized run's desired path at κ = 1 for the library figure, with its switches: the first sample
-/// at or after the time of the node where the plan switches (the sequence holds the exact start, then one
-/// point per node of the path).
+/// at or after the time of each switch (`Switch::time_s`, the plan's κ = 1).
 pub fn synthesized_path(label: String, reply: &PlanReply, samples: &RunSamples) -> JointPath {
-    let switches = reply.plan.switches.iter().filter_map(|w| {
-        let t = reply.plan.sequence.get(w.at + 1)?.time_s;
-        samples.time.iter().position(|&s| s >= t)
-    });
+    let switches =
+        reply.plan.switches.iter().filter_map(|w| samples.time.iter().position(|&s| s >= w.time_s));
     JointPath::desired(label, PathKind::Synthesized, samples).with_switches(switches.collect::<Vec<_>>())
 }
 
@@ -548,7 +555,12 @@ mod tests {
             to: to.into(),
             kappa,
             status,
-            plan: (status != Status::NoPath).then_some(Planned { level: 7, nodes: 19, switches: 1 }),
+            plan: (status != Status::NoPath).then_some(Planned {
+                level: 7,
+                nodes: 19,
+                switches: 1,
+                synthesis: Synthesis::DemonstrationSegments,
+            }),
             sum_mean: ratio.map(|r| 2.0 * r),
             demo_sum_mean: ratio.map(|_| 2.0),
             reason: (status == Status::NoPath).then(|| {
@@ -567,7 +579,7 @@ mod tests {
             start: vec![0.0; 2],
             goal: vec![1.0; 2],
             status,
-            plan: ok.then_some(Planned { level: 7, nodes: 9, switches: 1 }),
+            plan: ok.then_some(Planned { level: 7, nodes: 9, switches: 1, synthesis: Synthesis::DemonstrationSegments }),
             sum_mean: ok.then_some(4.0),
             demo_sum_mean: Some(2.0),
             reason: (!ok).then(|| "no path from q = [0.0, 0.0] to q = [1.0, 1.0] that the demonstrations support: level 9 has no path between their nodes".into()),
@@ -584,8 +596,8 @@ mod tests {
         let csv = synthesis_csv(&rows);
         let lines: Vec<&str> = csv.lines().collect();
         assert_eq!(lines[0], SYNTHESIS_HEADER);
-        assert_eq!(lines[1], "a,b,1,ok,7,19,1,3.0000,2.0000");
-        assert_eq!(lines[3], "a,e,,no_path,,,,,");
+        assert_eq!(lines[1], "a,b,1,ok,7,19,1,3.0000,2.0000,demonstration_segments");
+        assert_eq!(lines[3], "a,e,,no_path,,,,,,");
         assert!(lines.iter().all(|l| l.split(',').count() == SYNTHESIS_HEADER.split(',').count()));
     }
 
@@ -620,6 +632,7 @@ mod tests {
             "{s}"
         );
         assert!(s.contains("**Not found: 2 pairs**:"), "{s}");
+        assert!(s.contains("synthesized by demonstration_segments, C_low"), "{s}");
         assert!(
             s.contains(
                 "2 pair(s): level 9 has no path between their nodes (deepest level tried: 9) (a → e, e → a)"

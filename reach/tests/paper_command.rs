@@ -125,6 +125,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
                     assert_eq!((r[4], r[5]), (pair[0][4], pair[0][5]), "one plan for every κ");
                     let (sum, demo): (f64, f64) = (r[7].parse().unwrap(), r[8].parse().unwrap());
                     assert!(sum.is_finite() && demo > 0.0, "{r:?}");
+                    assert_eq!(r[9], "demonstration_segments", "the planner's default synthesis: {r:?}");
                 }
             } else {
                 assert_eq!(pair.len(), 1, "{from} → {to}: one row without a path");
@@ -133,7 +134,7 @@ fn reach_paper_writes_table_one_beside_the_papers() {
         }
     }
     assert!(md.contains("## The library") && md.contains("**Found: 6 of 12 pairs**"), "{md}");
-    // Each demonstration from its own start to its own end, at κ = 1: eq. 19's error without a switch.
+    // Each demonstration from its own start to its own end, at κ = 1: the synthesis's error without a switch.
     let resynthesis = std::fs::read_to_string(out.join("resynthesis.csv")).unwrap();
     let own: Vec<&str> = resynthesis.lines().skip(1).collect();
     assert_eq!(own.len(), 4, "{resynthesis}");

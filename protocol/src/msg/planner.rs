@@ -1,6 +1,7 @@
 //! The planner's contract, `reach/planner/plan`: what to plan ([`PlanRequest`]: endpoints, κ, level) and
-//! the plan ([`PlanReply`]: the node path, its demonstrations and switches, the sequence of eq. 19 and the
-//! synthesized CMP). Body `reach/PlanRequest` (JSON) or selector parameters
+//! the plan ([`PlanReply`]: the node path, its demonstrations and switches, the sequence the synthesis
+//! encodes ([`Synthesis`]: eq. 19's node means, or the demonstrations' own segments) and the synthesized
+//! CMP). Body `reach/PlanRequest` (JSON) or selector parameters
 //! `from=start:<demo>|final:<demo>|q:<q1>,…;to=…;kappa=1;level=auto|<n>;all_kappas=false;name=…;store=true`.
 
 use primitives::FitReport;
@@ -165,10 +166,48 @@ pub struct PathNode {
 /// Where the path leaves one demonstration for another.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Switch {
-    /// Position in the path of the first node not visited by `from`.
+    /// Position in the path of the node where it switches: with [`Synthesis::NodeMeans`] the first node
+    /// not visited by `from`; with [`Synthesis::DemonstrationSegments`] the node, visited by both, across
+    /// which the movement blends from `from` into `to`.
     pub at: usize,
     pub from: String,
     pub to: String,
+    /// Time of the switch at the plan's κ [s]: node `at`'s point of the sequence (node means), the middle
+    /// of the blend (demonstration segments).
+    pub time_s: f64,
+}
+
+/// How a path becomes a movement.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Synthesis {
+    /// Eq. 19 as the paper prints it: every node of the path at the centre of its visit, with the node's
+    /// mean state and mean torque (averages over every demonstration passing the node).
+    NodeMeans,
+    /// Along each stretch of the path that one demonstration passes node after node, that
+    /// demonstration's own samples (its state and its learned torque at every κ, as the database sampled
+    /// them); across a node where the path moves from one demonstration to another (visited by both), a
+    /// C¹ blend of the two visits. A path along one demonstration reproduces it sample for sample.
+    #[default]
+    DemonstrationSegments,
+}
+
+impl Synthesis {
+    /// `node-means` or `demonstration-segments` (command-line flags).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        match text {
+            "node-means" | "node_means" => Ok(Synthesis::NodeMeans),
+            "demonstration-segments" | "demonstration_segments" => Ok(Synthesis::DemonstrationSegments),
+            t => Err(format!("synthesis = {t:?}: expected node-means (eq. 19) or demonstration-segments")),
+        }
+    }
+
+    pub fn label(self) -> &'static str {
+        match self {
+            Synthesis::NodeMeans => "node_means",
+            Synthesis::DemonstrationSegments => "demonstration_segments",
+        }
+    }
 }
 
 /// The planner's answer (without storage details).
@@ -185,12 +224,15 @@ pub struct Plan {
     /// Demonstrations the path passes through, in order.
     pub demonstrations: Vec<String>,
     pub switches: Vec<Switch>,
-    /// Eq. 19 at `kappa`.
+    /// Which synthesis made `sequence`.
+    pub synthesis: Synthesis,
+    /// The sequence the synthesis made, times at `kappa`: eq. 19 (one point per node between the exact
+    /// ends) or the demonstrations' samples and blends.
     pub sequence: Vec<SequencePoint>,
     pub synthesized: Synthesized,
 }
 
-/// One element of eq. 19.
+/// One point of the sequence (an element of eq. 19, or a demonstration's sample).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SequencePoint {
     /// x̄ (eq. 16 layout: q1, q̇1, …, qd, q̇d; q̇ at κ = 1).
