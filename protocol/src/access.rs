@@ -707,7 +707,7 @@ mod tests {
         let replies = observer.get(keys.mode()).timeout(Duration::from_millis(500)).await.unwrap();
         // Dropped where it entered: the observer's own session ends it at the timeout.
         while let Ok(r) = replies.recv_async().await {
-            let e = r.result().err().expect("the observer's mode query was answered");
+            let e = r.result().expect_err("the observer's mode query was answered");
             assert_eq!(e.payload().to_bytes().as_ref(), b"Timeout");
         }
         assert!(mode.try_recv().unwrap().is_none(), "the observer's mode query reached the robot");
