@@ -104,7 +104,24 @@ async fn the_bridge_to_a_lockstep_krc_passes_conformance() {
     let report = conformance_of(&rig).await;
     assert!(report.passed(), "{report}\n{}", rig.bridge_log());
     assert!(report.simulated, "the simulated KRC marks itself, so reset and disturbance are checked");
-    for name in ["reset", "disturbance", "torque_command", "bad_commands"] {
+    for name in ["reset", "disturbance", "torque_command", "bad_commands", "lease", "setpoint_limits"] {
+        assert!(report.checks.iter().any(|c| c.name == name && c.passed), "{name}: {report}");
+    }
+}
+
+/// A KRC that does not mark itself a simulator stands for a real arm: the bridge refuses reset (it cannot
+/// teleport a real arm) as `unsupported`, offers no disturbance, and keeps the rest of the contract, its
+/// guard included.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_bridge_to_a_real_krc_refuses_reset_and_keeps_the_rest_of_the_contract() {
+    let rig = Rig::start("lockstep", &["--fri-as-real-krc"]);
+    let report = conformance_of(&rig).await;
+    assert!(report.passed(), "{report}\n{}", rig.bridge_log());
+    assert!(!report.simulated, "{report}");
+    let reset = report.checks.iter().find(|c| c.name == "reset").unwrap();
+    assert!(reset.detail.contains("refused on a real robot"), "{}", reset.detail);
+    assert!(report.checks.iter().all(|c| c.name != "disturbance"), "{report}");
+    for name in ["lease", "setpoint_limits", "lease_watchdog"] {
         assert!(report.checks.iter().any(|c| c.name == name && c.passed), "{name}: {report}");
     }
 }
