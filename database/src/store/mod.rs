@@ -219,7 +219,17 @@ impl Store {
 
     /// Runs `PRAGMA quick_check` now; `Ok` if the file is intact.
     pub fn quick_check(&self) -> Result<()> {
-        let mut stmt = self.conn.prepare("PRAGMA quick_check(5)").map_err(|e| self.err(e))?;
+        self.check("quick_check")
+    }
+
+    /// Runs `PRAGMA integrity_check` now: [`Store::quick_check`] and also every index against its table
+    /// (UNIQUE constraints, index contents); slower, for tests and maintenance.
+    pub fn integrity_check(&self) -> Result<()> {
+        self.check("integrity_check")
+    }
+
+    fn check(&self, pragma: &str) -> Result<()> {
+        let mut stmt = self.conn.prepare(&format!("PRAGMA {pragma}(5)")).map_err(|e| self.err(e))?;
         let problems: Vec<String> = stmt
             .query_map([], |r| r.get(0))
             .map_err(|e| self.err(e))?

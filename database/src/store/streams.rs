@@ -262,7 +262,24 @@ impl Store {
                 },
             });
         };
-        let header: RunBegin = serde_json::from_str(&header).map_err(|e| Error::CorruptStore {
+        self.samples_of_stream(stream, &header)
+    }
+
+    /// The samples stream `stream` holds, open or stored as a lost run (what its chunks' acknowledgements
+    /// promised).
+    pub fn run_stream_samples(&self, stream: i64) -> Result<RunSamples> {
+        let header: Option<String> = self
+            .conn
+            .query_row("SELECT header FROM run_streams WHERE id = ?1", [stream], |r| r.get(0))
+            .optional()
+            .map_err(|e| self.err(e))?;
+        let header = header
+            .ok_or_else(|| Error::NotFound { kind: RecordKind::RunStream, name: stream.to_string() })?;
+        self.samples_of_stream(stream, &header)
+    }
+
+    fn samples_of_stream(&self, stream: i64, header: &str) -> Result<RunSamples> {
+        let header: RunBegin = serde_json::from_str(header).map_err(|e| Error::CorruptStore {
             path: self.path.clone(),
             detail: format!("run stream {stream} header: {e}"),
         })?;
