@@ -1,5 +1,6 @@
 //! Plan latency on a 10^5-state motion database (synthetic 7-DoF reaching library, κ ∈ {1, 2, 3}):
-//! endpoint resolution, the search on the chosen level, eq. 19 and the two DMP fits of the new CMP.
+//! endpoint resolution, the search on the chosen level, the sequence (from the demonstrations' segments,
+//! the default, and from eq. 19's node means) and the two DMP fits of the new CMP.
 //!
 //! `cargo bench -p planner --bench plan -- --output-format bencher`
 
@@ -11,7 +12,7 @@ use motion_db::synthetic::SyntheticLibrary;
 use motion_db::{BuildParameters, MotionDatabase};
 use planner::search::Search;
 use planner::Planner;
-use protocol::msg::planner::{Endpoint, LevelChoice, PlanRequest};
+use protocol::msg::planner::{Endpoint, LevelChoice, PlanRequest, Synthesis};
 
 fn planner(samples: usize) -> (Planner, Vec<String>) {
     let synthetic = SyntheticLibrary::reaching(samples);
@@ -34,14 +35,23 @@ fn plan(c: &mut Criterion) {
         name: None,
         store: false,
     };
-    let requests: Vec<PlanRequest> = (0..16).map(|i| req(3 * i)).collect();
-    for r in &requests {
-        p.plan(r).unwrap();
-    }
+    // Plans the acceptance takes: a pair whose start and end fall in one node is refused (no movement),
+    // and a refusal costs less than a plan.
+    let requests: Vec<PlanRequest> =
+        (0..names.len() - 1).map(req).filter(|r| p.plan(r).is_ok()).step_by(3).take(16).collect();
+    assert_eq!(requests.len(), 16, "16 accepted plans among {} pairs", names.len() - 1);
     let mut group = c.benchmark_group("plan_1e5_states");
     group.sample_size(30).warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(8));
     let mut k = 0;
     group.bench_function("plan_auto_level_kappa1", |b| {
+        b.iter(|| {
+            k = (k + 1) % requests.len();
+            black_box(p.plan(&requests[k]).unwrap())
+        })
+    });
+    // The same plans with eq. 19's node means: what the synthesis from demonstration segments costs.
+    p.synthesis = Synthesis::NodeMeans;
+    group.bench_function("plan_auto_level_kappa1_node_means", |b| {
         b.iter(|| {
             k = (k + 1) % requests.len();
             black_box(p.plan(&requests[k]).unwrap())
