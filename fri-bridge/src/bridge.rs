@@ -124,6 +124,8 @@ pub struct PendingReset {
 }
 
 /// What a mode request asks of the node.
+// The status is moved once per mode request, never on the control path: boxing it buys nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, PartialEq)]
 pub enum ModeOutcome {
     /// Done: reply with this status.
