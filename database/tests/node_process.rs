@@ -580,3 +580,68 @@ async fn database_killed_at_random_instants_loses_no_acknowledged_write() {
         interrupted_total,
     );
 }
+
+/// Ask the stopped or resumed database for its demonstrations with `timeout`: the error's kind and how
+/// long the answer took.
+async fn ask(db: &DbClient) -> (Result<usize, protocol::query::QueryError>, Duration) {
+    let t = std::time::Instant::now();
+    let r = db.demonstrations().await.map(|d| d.len());
+    (r, t.elapsed())
+}
+
+/// A database process stopped with SIGSTOP: a client gets reach's JSON error — `timeout` — within the
+/// timeout it asked for (never zenoh's bare "Timeout"), and once the process continues (SIGCONT) it
+/// answers again. `REACH_STOP_BEYOND_LEASE=1` also stops it for 12 s, beyond zenoh's 10 s lease, after
+/// which the link is closed and must come back.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_stopped_database_answers_timeout_in_time_and_answers_again_when_continued() {
+    let dir = tempfile::tempdir().unwrap();
+    let db_process = start(dir.path());
+    let session = test_support::session::connected_to(&[db_process.endpoint()]).await;
+    let mut db = DbClient::new(&session, &Keys::default());
+    protocol::session::wait_alive(&session, "reach/alive/database/**", Duration::from_secs(20))
+        .await
+        .unwrap();
+    db.put_demonstration(new_demo("one", &reach_cmp([0.0, 0.0], [1.0, 1.0], 0.0)), false).await.unwrap();
+    let mut stops = vec![Duration::from_secs(2)];
+    if std::env::var_os("REACH_STOP_BEYOND_LEASE").is_some() {
+        stops.push(Duration::from_secs(12));
+    }
+    for stop in stops {
+        db.timeout = Duration::from_secs(1);
+        db_process.signal("STOP");
+        let stopped = std::time::Instant::now();
+        while stopped.elapsed() < stop {
+            let (r, took) = ask(&db).await;
+            let e = r.expect_err("a stopped process answered");
+            let reply = e.error_reply();
+            assert!(
+                reply.kind == protocol::msg::kind::TIMEOUT || reply.kind == protocol::msg::kind::UNAVAILABLE,
+                "stopped {:?}: {e} ({reply:?})",
+                stopped.elapsed()
+            );
+            assert_ne!(reply.error, "Timeout", "zenoh's bare reply reached the caller");
+            assert!(
+                took <= db.timeout + Duration::from_millis(300),
+                "answered after {took:?} for a 1 s timeout: {e}"
+            );
+        }
+        db_process.signal("CONT");
+        let resumed = std::time::Instant::now();
+        db.timeout = Duration::from_secs(2);
+        let back = loop {
+            match ask(&db).await {
+                (Ok(n), _) => break n,
+                (Err(e), _) => {
+                    assert!(resumed.elapsed() < Duration::from_secs(30), "no answer 30 s after SIGCONT: {e}")
+                }
+            }
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        };
+        assert_eq!(back, 1);
+        eprintln!(
+            "stopped {stop:?}: errors within the timeout; answering again {:?} after SIGCONT",
+            resumed.elapsed()
+        );
+    }
+}
