@@ -8,7 +8,7 @@ use protocol::client::{ExecutorClient, HumanClient, LearnerClient, TeachClient};
 use protocol::msg::executor::{Controller, RunJob, RunOptions, RunRequest};
 use protocol::msg::human::GuideRequest;
 use protocol::msg::learner::{LearnReport, LearnRequest};
-use protocol::msg::robot::{schema, ModeRequest, ModeStatus, ResetRequest};
+use protocol::msg::robot::{schema, ModeRequest, ModeStatus};
 use protocol::msg::teach::DemonstrationStats;
 use protocol::msg::JobStatus;
 use protocol::query::get_json;
@@ -27,7 +27,7 @@ pub async fn teach(
     movement: &str,
     start: &[f64],
 ) -> Result<DemonstrationStats> {
-    let reset = ModeRequest { mode: None, reset: Some(ResetRequest { q: start.to_vec(), qd: None }) };
+    let reset = ModeRequest::reset(start);
     let _: ModeStatus =
         get_json(session, &keys.mode(), Some((schema::MODE_REQUEST, &reset)), Duration::from_secs(10))
             .await
