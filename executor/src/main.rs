@@ -69,6 +69,7 @@ async fn run(args: RunArgs) -> anyhow::Result<()> {
         data_dir: args.data_dir,
         connect_timeout: Duration::from_secs_f64(args.connect_timeout),
         live_rate_hz: args.live_rate,
+        link: args.link,
         ..NodeOptions::default()
     };
     let stop = protocol::cli::stop_signal();

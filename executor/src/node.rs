@@ -22,7 +22,7 @@ use protocol::msg::executor::{
 use protocol::msg::ErrorReply;
 use protocol::msg::JobStatus;
 use protocol::query::{query_body, reply_result, QueryError};
-use protocol::session::declare_alive;
+use protocol::session::{declare_alive, ControlLinkArgs};
 use protocol::zenoh::query::Query;
 use protocol::zenoh::Session;
 use protocol::Keys;
@@ -43,6 +43,8 @@ pub struct NodeOptions {
     pub live_rate_hz: f64,
     /// Finished jobs kept for `status` (oldest dropped first).
     pub keep_jobs: usize,
+    /// The flag the session was opened with (the robot client's publishers follow it).
+    pub link: ControlLinkArgs,
 }
 
 impl Default for NodeOptions {
@@ -52,6 +54,7 @@ impl Default for NodeOptions {
             connect_timeout: Duration::from_secs(5),
             live_rate_hz: 100.0,
             keep_jobs: 256,
+            link: ControlLinkArgs::default(),
         }
     }
 }
@@ -152,12 +155,13 @@ impl Executor {
         }
         let reference = Reference::for_controller(&cmp, req.kappa, req.controller)
             .map_err(|e| ErrorReply::new("bad_request", e.to_string()))?;
-        let (session, keys, timeout) =
-            (self.session.clone(), self.keys.clone(), self.options.connect_timeout);
-        let client = tokio::task::spawn_blocking(move || RobotClient::connect(&session, &keys, timeout))
-            .await
-            .map_err(|e| ErrorReply::new("internal", e.to_string()))?
-            .map_err(|e| unavailable("the robot does not answer", e))?;
+        let (session, keys, timeout, link) =
+            (self.session.clone(), self.keys.clone(), self.options.connect_timeout, self.options.link);
+        let client =
+            tokio::task::spawn_blocking(move || RobotClient::connect_on(&session, &keys, timeout, link))
+                .await
+                .map_err(|e| ErrorReply::new("internal", e.to_string()))?
+                .map_err(|e| unavailable("the robot does not answer", e))?;
         if client.dof() != cmp.dof() {
             return Err(ErrorReply::new(
                 "bad_request",

@@ -171,6 +171,7 @@ async fn run(cli: Cli) -> anyhow::Result<()> {
         republish_interval: positive_ms("republish-ms", args.republish_ms)?,
         watchdog_timeout: positive_ms("watchdog-ms", args.watchdog_ms)?,
         instance: keys.robot().to_string(),
+        link: args.link,
     };
     let session = protocol::session::open_control_link(&args.zenoh, args.link).await?;
     let stop = protocol::cli::stop_signal();

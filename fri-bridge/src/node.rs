@@ -20,7 +20,7 @@ use protocol::msg::robot::{
 use protocol::msg::ErrorReply;
 use protocol::realtime::precise_timers;
 use protocol::robot_side::{seq_verdict, serve_info, serve_mode, ModeReply, RealtimeMonitor, SeqVerdict};
-use protocol::session::{declare_alive, declare_control_publisher};
+use protocol::session::{declare_alive, declare_control_publisher, ControlLinkArgs};
 use protocol::zenoh::bytes::{Encoding, ZBytes};
 use protocol::zenoh::pubsub::Publisher;
 use protocol::zenoh::{Session, Wait};
@@ -46,6 +46,8 @@ pub struct NodeOptions {
     /// Real time: the commanding client's silence after which the bridge holds.
     pub watchdog_timeout: Duration,
     pub instance: String,
+    /// The flag the session was opened with (its state publishers follow it).
+    pub link: ControlLinkArgs,
 }
 
 enum Event {
@@ -77,10 +79,20 @@ pub async fn serve(
     tracing::info!("waiting for the KRC's FRI packets on udp {}", socket.local_addr()?);
     let lockstep = bridge.settings().clock == ClockMode::Lockstep;
     let instance = options.instance.clone();
-    let state_pub =
-        declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;
-    let dynamics_pub =
-        declare_control_publisher(&session, keys.dynamics(), cdr_encoding::<RobotDynamics>(), false)?;
+    let state_pub = declare_control_publisher(
+        &session,
+        keys.state(),
+        cdr_encoding::<RobotState>(),
+        lockstep,
+        options.link,
+    )?;
+    let dynamics_pub = declare_control_publisher(
+        &session,
+        keys.dynamics(),
+        cdr_encoding::<RobotDynamics>(),
+        false,
+        options.link,
+    )?;
     let (tx, rx) = mpsc::channel::<Event>();
     let info: Arc<Mutex<Option<RobotInfo>>> = Arc::new(Mutex::new(None));
     let (ready_tx, ready_rx) = tokio::sync::oneshot::channel::<()>();

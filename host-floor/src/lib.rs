@@ -65,10 +65,14 @@ impl FloorTransport {
     /// for the echo), with the low-latency transport where asked.
     pub fn zenoh_config(self, listen: Option<&str>, connect: &[String]) -> Config {
         let mut config = protocol::session::loopback_config(listen, connect);
-        let link = ControlLinkArgs { low_latency_link: self == Self::ZenohLowLatency };
         // Two fixed keys set on a fresh config: cannot fail.
-        link.apply(&mut config).expect("low-latency keys");
+        self.link().apply(&mut config).expect("low-latency keys");
         config
+    }
+
+    /// The control-link flag of a session on this transport.
+    pub fn link(self) -> ControlLinkArgs {
+        ControlLinkArgs { low_latency_link: self == Self::ZenohLowLatency }
     }
 }
 
@@ -261,9 +265,14 @@ pub fn measure_zenoh(
 ) -> io::Result<FloorReport> {
     check(options)?;
     let keys = Keys::default();
-    let ping =
-        declare_control_publisher(session, keys.floor("ping"), Encoding::APPLICATION_OCTET_STREAM, false)
-            .map_err(zenoh_error)?;
+    let ping = declare_control_publisher(
+        session,
+        keys.floor("ping"),
+        Encoding::APPLICATION_OCTET_STREAM,
+        false,
+        over.link(),
+    )
+    .map_err(zenoh_error)?;
     // Far more than a run's worth of stale echoes in flight; a full queue drops (never blocks zenoh).
     let (tx, pong) = mpsc::sync_channel(4096);
     let subscriber = session
@@ -294,12 +303,17 @@ pub fn measure_zenoh(
 }
 
 /// The echo over zenoh: answer every `reach/floor/ping` on `reach/floor/pong` from the subscriber
-/// callback, until the returned subscriber is dropped.
-pub fn serve_zenoh_echo(session: &Session) -> io::Result<Subscriber<()>> {
+/// callback, until the returned subscriber is dropped (`over`: the transport `session` was opened with).
+pub fn serve_zenoh_echo(session: &Session, over: FloorTransport) -> io::Result<Subscriber<()>> {
     let keys = Keys::default();
-    let pong =
-        declare_control_publisher(session, keys.floor("pong"), Encoding::APPLICATION_OCTET_STREAM, false)
-            .map_err(zenoh_error)?;
+    let pong = declare_control_publisher(
+        session,
+        keys.floor("pong"),
+        Encoding::APPLICATION_OCTET_STREAM,
+        false,
+        over.link(),
+    )
+    .map_err(zenoh_error)?;
     session
         .declare_subscriber(keys.floor("ping"))
         .callback(move |s| {
@@ -557,7 +571,7 @@ mod tests {
             let held = protocol::session::reserve_loopback_endpoint();
             let robot = protocol::zenoh::open(over.zenoh_config(Some(held.as_str()), &[])).wait().unwrap();
             let peer = protocol::zenoh::open(over.zenoh_config(None, &[held.to_string()])).wait().unwrap();
-            let echo = serve_zenoh_echo(&peer).unwrap();
+            let echo = serve_zenoh_echo(&peer, over).unwrap();
             let options = FloorOptions { period: Duration::from_millis(2), periods: 200 };
             let report = measure_zenoh(&robot, &options, over).unwrap();
             let answered = report.round_trip.as_ref().map_or(0, |r| r.count);

@@ -53,7 +53,7 @@ fn zenoh_echo(endpoint: &str, over: FloorTransport) -> anyhow::Result<()> {
     let session = protocol::zenoh::open(over.zenoh_config(None, &[endpoint.to_string()]))
         .wait()
         .map_err(|e| anyhow::anyhow!("echo session to {endpoint}: {e}"))?;
-    let _echo = host_floor::serve_zenoh_echo(&session).context("zenoh echo")?;
+    let _echo = host_floor::serve_zenoh_echo(&session, over).context("zenoh echo")?;
     let started = std::time::Instant::now();
     let mut seen = false;
     loop {

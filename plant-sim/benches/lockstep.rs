@@ -30,7 +30,9 @@ use protocol::msg::executor::{Controller, RunJob, RunOptions, RunRequest};
 use protocol::msg::robot::{ModeStatus, RobotInfo};
 use protocol::msg::JobStatus;
 use protocol::query::get_json;
-use protocol::session::{declare_control_publisher, loopback_config, wait_alive, LoopbackEndpoint};
+use protocol::session::{
+    declare_control_publisher, loopback_config, wait_alive, ControlLinkArgs, LoopbackEndpoint,
+};
 use protocol::zenoh::bytes::Encoding;
 use protocol::zenoh::pubsub::{Publisher, Subscriber};
 use protocol::zenoh::{Session, Wait};
@@ -297,9 +299,14 @@ impl PingPong {
         let held = LoopbackEndpoint::reserve().unwrap();
         let session = protocol::zenoh::open(loopback_config(Some(held.as_str()), &[])).wait().unwrap();
         let keys = Keys::default();
-        let ping =
-            declare_control_publisher(&session, keys.floor("ping"), Encoding::APPLICATION_OCTET_STREAM, true)
-                .unwrap();
+        let ping = declare_control_publisher(
+            &session,
+            keys.floor("ping"),
+            Encoding::APPLICATION_OCTET_STREAM,
+            true,
+            ControlLinkArgs::default(),
+        )
+        .unwrap();
         let (tx, pong) = mpsc::channel();
         let subscriber = session
             .declare_subscriber(keys.floor("pong"))

@@ -32,7 +32,7 @@ use protocol::msg::robot::{
 };
 use protocol::msg::ErrorReply;
 use protocol::realtime::{precise_timers, LatencyHistogram, RESYNC_AFTER_PERIODS};
-use protocol::session::{declare_alive, declare_control_publisher, LOW_LATENCY_MAX_MESSAGE};
+use protocol::session::{declare_alive, declare_control_publisher, ControlLinkArgs, LOW_LATENCY_MAX_MESSAGE};
 use protocol::zenoh::bytes::{Encoding, ZBytes};
 use protocol::zenoh::pubsub::Publisher;
 use protocol::zenoh::{Session, Wait};
@@ -105,8 +105,13 @@ pub async fn serve(
         );
     }
     let lockstep = options.clock == ClockMode::Lockstep;
-    let state_pub =
-        declare_control_publisher(&session, keys.state(), cdr_encoding::<RobotState>(), lockstep)?;
+    let state_pub = declare_control_publisher(
+        &session,
+        keys.state(),
+        cdr_encoding::<RobotState>(),
+        lockstep,
+        ControlLinkArgs { low_latency_link: options.low_latency_link },
+    )?;
     let limits = info.limits.clone();
     let core = Arc::new(Mutex::new(ControlLoop::new(plant, state_pub, options.clone(), limits)));
 

@@ -181,14 +181,23 @@ pub async fn wait_alive(session: &Session, key_expr: &str, timeout: Duration) ->
     }
 }
 
-/// Declare a publisher for a control-rate stream (state, command, disturbance): express (no batching,
-/// so a 1 kHz sample leaves at once) at real-time priority. `block` selects congestion control: lockstep
-/// streams must never lose a sample (block); real-time streams must never stall the loop (drop).
+/// Declare a publisher for a control-rate stream (state, command, disturbance) at real-time priority.
+/// `block` selects congestion control: lockstep streams must never lose a sample (block); real-time
+/// streams must never stall the loop (drop). `link` is the flag the session was opened with
+/// ([`open_control_link`]):
+/// - default transport: express (no batching, so a 1 kHz sample leaves at once);
+/// - low-latency link: not express. The low-latency transport writes every sample from the publishing
+///   thread whatever the flag, but this session's links to peers that are not on it (observers, the
+///   other stages) run zenoh's default transport with QoS off — one queue for every priority — where an
+///   express sample under drop congestion control is lost whenever that queue's batch is still being
+///   sent: 1 kHz states from a QoS-off express publisher reached clients 28 to 1716 of 3000 (five
+///   peers in a mesh, a client attached to each in turn), all 3000 at every peer without express.
 pub fn declare_control_publisher(
     session: &Session,
     key: String,
     encoding: zenoh::bytes::Encoding,
     block: bool,
+    link: ControlLinkArgs,
 ) -> Result<zenoh::pubsub::Publisher<'static>, ProtocolError> {
     use zenoh::qos::{CongestionControl, Priority};
     use zenoh::Wait;
@@ -196,7 +205,7 @@ pub fn declare_control_publisher(
     Ok(session
         .declare_publisher(key)
         .encoding(encoding)
-        .express(true)
+        .express(!link.low_latency_link)
         .priority(Priority::RealTime)
         .congestion_control(cc)
         .wait()?)

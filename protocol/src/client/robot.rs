@@ -26,7 +26,7 @@ use crate::msg::robot::{
 use crate::query::{get_json_blocking, QueryError};
 use crate::robot_side::lease::LEASED;
 use crate::robot_side::mode_is_commanded;
-use crate::session::declare_control_publisher;
+use crate::session::{declare_control_publisher, ControlLinkArgs};
 
 /// Queue length for incoming states: 2 s at 1 kHz, so a briefly busy client loses nothing in lockstep.
 /// A ring, not a FIFO: a FIFO that is not drained (a client kept idle between jobs) blocks zenoh's
@@ -56,6 +56,17 @@ pub struct RobotClient {
 impl RobotClient {
     /// Wait up to `timeout` for the robot's info queryable to answer, then subscribe to its state.
     pub fn connect(session: &Session, keys: &Keys, timeout: Duration) -> Result<Self, QueryError> {
+        Self::connect_on(session, keys, timeout, ControlLinkArgs::default())
+    }
+
+    /// [`RobotClient::connect`] on a session opened with `link` ([`crate::session::open_control_link`]),
+    /// whose command and disturbance publishers follow it ([`declare_control_publisher`]).
+    pub fn connect_on(
+        session: &Session,
+        keys: &Keys,
+        timeout: Duration,
+        link: ControlLinkArgs,
+    ) -> Result<Self, QueryError> {
         let deadline = Instant::now() + timeout;
         let info: RobotInfo = loop {
             let left = deadline.saturating_duration_since(Instant::now()).min(Duration::from_secs(2));
@@ -81,11 +92,16 @@ impl RobotClient {
             .wait()
             .map_err(|e| QueryError::Zenoh(e.to_string()))?;
         let commands =
-            declare_control_publisher(session, keys.command(), cdr_encoding::<RobotCommand>(), block)
+            declare_control_publisher(session, keys.command(), cdr_encoding::<RobotCommand>(), block, link)
                 .map_err(zerr)?;
-        let disturbances =
-            declare_control_publisher(session, keys.disturbance(), cdr_encoding::<Disturbance>(), block)
-                .map_err(zerr)?;
+        let disturbances = declare_control_publisher(
+            session,
+            keys.disturbance(),
+            cdr_encoding::<Disturbance>(),
+            block,
+            link,
+        )
+        .map_err(zerr)?;
         let dof = info.dof();
         let program = std::env::current_exe()
             .ok()
