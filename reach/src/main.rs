@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use clap::{Parser, Subcommand};
 use protocol::conformance::{self, ConformanceOptions};
 use reach::paper::{run_and_report, summary, PaperOptions, Progress};
-use reach::stages::{workspace_root, Launch, Network};
+use reach::stages::{workspace_root, Launch, Network, Supervised, MAX_RESTARTS, RESTART_WINDOW};
 use reach::world::{World, WorldOptions};
 
 #[derive(Parser)]
@@ -119,7 +119,8 @@ enum RobotSide {
 #[derive(Subcommand)]
 enum Command {
     /// Start every stage (robot simulator, simulated human, database, teach recorder, executor, torque
-    /// learner, planner) and keep them running until Ctrl-C.
+    /// learner, planner) and keep them running until Ctrl-C or SIGTERM: a stage that exits is logged and
+    /// started again on its endpoint (at most 5 times a minute; then it stays down, logged).
     Up(WorldArgs),
     /// The paper's experiment: teach → learn torques at κ = 1, 2, 3 → Table I's upper half → motion
     /// database → plan Task12 and Task21 → execute them at every κ → the whole library (every ordered pair
@@ -334,7 +335,27 @@ async fn main() -> anyhow::Result<()> {
                 ),
                 _ => eprintln!("access control OFF (--insecure): anyone who reaches {attach} may command the robot"),
             }
-            protocol::cli::stop_signal().await;
+            let mut world = world;
+            let stop = protocol::cli::stop_signal();
+            tokio::pin!(stop);
+            let mut tick = tokio::time::interval(std::time::Duration::from_millis(500));
+            loop {
+                tokio::select! {
+                    _ = &mut stop => break,
+                    _ = tick.tick() => {
+                        for (name, what) in world.supervise() {
+                            match what {
+                                Supervised::Restarted { status, count } => eprintln!(
+                                    "{name} exited ({status}); started again ({count} of at most {MAX_RESTARTS} restarts per {RESTART_WINDOW:?})"
+                                ),
+                                Supervised::GaveUp { status, why } => eprintln!(
+                                    "{name} exited ({status}) and stays down: {why}; the other stages go on (Ctrl-C stops them)"
+                                ),
+                            }
+                        }
+                    }
+                }
+            }
             world.shutdown();
             Ok(())
         }

@@ -8,8 +8,8 @@
 //! other only through the router — the topology for stages on several machines.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
-use std::time::Duration;
+use std::process::{Child, Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
 
 use protocol::access::{Credentials, Identity, TlsFiles};
 use protocol::cli::{CommonArgs, ZenohMode};
@@ -54,6 +54,51 @@ pub struct Stage {
     pub endpoint: String,
     /// The mesh listener's port, held for the stage's lifetime (see [`LoopbackEndpoint`]).
     pub port: Option<LoopbackEndpoint>,
+    /// How to start it again ([`Stage::supervise`]); `None` for a process this launcher did not start.
+    pub restart: Option<Restart>,
+}
+
+/// The command a stage was started with, to start it again on the same endpoint, and when it was.
+#[derive(Clone, Debug)]
+pub struct Restart {
+    program: PathBuf,
+    args: Vec<String>,
+    log: String,
+    dir: PathBuf,
+    log_file: Option<PathBuf>,
+    /// Restarts within the last [`RESTART_WINDOW`].
+    recent: Vec<Instant>,
+}
+
+/// A stage that exits more than [`MAX_RESTARTS`] times within this window is not started again (it
+/// fails at start: a bad flag, a corrupt file, a port taken), so the launcher does not spin on it.
+pub const RESTART_WINDOW: Duration = Duration::from_secs(60);
+pub const MAX_RESTARTS: usize = 5;
+
+/// What [`Stage::supervise`] did about a stage that exited.
+#[derive(Debug)]
+pub enum Supervised {
+    /// Exited with `status` and was started again (`count`-th restart within the window).
+    Restarted { status: ExitStatus, count: usize },
+    /// Exited with `status` and was left down: it exited too often, or could not be started.
+    GaveUp { status: ExitStatus, why: String },
+}
+
+impl Restart {
+    fn spawn(&self, name: &str) -> Result<Child> {
+        let mut cmd = Command::new(&self.program);
+        cmd.args(&self.args);
+        cmd.env("RUST_LOG", &self.log).current_dir(&self.dir).stdin(Stdio::null()).stdout(Stdio::null());
+        if let Some(path) = &self.log_file {
+            // A restarted stage appends to its log, so that what it said before it died stays there.
+            let f = std::fs::OpenOptions::new().create(true).append(true).open(path).map_err(|source| {
+                Error::Io { what: "cannot open the stage log", path: path.clone(), source }
+            })?;
+            cmd.stderr(f);
+        }
+        cmd.spawn()
+            .map_err(|source| Error::Spawn { stage: format!("{name} ({})", self.program.display()), source })
+    }
 }
 
 impl Stage {
@@ -81,6 +126,32 @@ impl Stage {
     /// Whether the process has exited (and how).
     pub fn exited(&mut self) -> Option<std::process::ExitStatus> {
         self.child.try_wait().ok().flatten()
+    }
+
+    /// If the process has exited, start it again with the same command on the same endpoint (its
+    /// neighbours reconnect to it), unless it exited more than [`MAX_RESTARTS`] times within
+    /// [`RESTART_WINDOW`]; `None` while it runs (or once given up on).
+    pub fn supervise(&mut self) -> Option<Supervised> {
+        let status = self.exited()?;
+        let restart = self.restart.as_mut()?;
+        let now = Instant::now();
+        restart.recent.retain(|t| now.duration_since(*t) < RESTART_WINDOW);
+        if restart.recent.len() >= MAX_RESTARTS {
+            self.restart = None;
+            let why = format!("it exited {} times within {RESTART_WINDOW:?}", MAX_RESTARTS + 1);
+            return Some(Supervised::GaveUp { status, why });
+        }
+        match restart.spawn(&self.name) {
+            Ok(child) => {
+                self.child = child;
+                restart.recent.push(now);
+                Some(Supervised::Restarted { status, count: restart.recent.len() })
+            }
+            Err(e) => {
+                self.restart = None;
+                Some(Supervised::GaveUp { status, why: e.to_string() })
+            }
+        }
     }
 }
 
@@ -196,22 +267,24 @@ impl Launch {
         if let Some(access) = &self.access {
             zenoh.zenoh_config = Some(access.stage_config(name, &self.network)?);
         }
-        let mut cmd = Command::new(binary(binary_name)?);
-        cmd.args(args).args(zenoh_flags(&zenoh));
-        cmd.env("RUST_LOG", &self.log).current_dir(&self.dir).stdin(Stdio::null()).stdout(Stdio::null());
-        if let Some(d) = &self.log_dir {
-            let path = d.join(format!("{name}.log"));
-            let f = std::fs::File::create(&path).map_err(|source| Error::Io {
+        let restart = Restart {
+            program: binary(binary_name)?,
+            args: args.iter().map(|a| a.to_string()).chain(zenoh_flags(&zenoh)).collect(),
+            log: self.log.clone(),
+            dir: self.dir.clone(),
+            log_file: self.log_dir.as_ref().map(|d| d.join(format!("{name}.log"))),
+            recent: Vec::new(),
+        };
+        if let Some(path) = &restart.log_file {
+            // A new launch starts its logs afresh; restarts append ([`Restart::spawn`]).
+            std::fs::File::create(path).map_err(|source| Error::Io {
                 what: "cannot create the stage log",
                 path: path.clone(),
                 source,
             })?;
-            cmd.stderr(f);
         }
-        let child = cmd
-            .spawn()
-            .map_err(|source| Error::Spawn { stage: format!("{name} ({binary_name})"), source })?;
-        Ok(Stage { name: name.into(), child, endpoint, port })
+        let child = restart.spawn(name)?;
+        Ok(Stage { name: name.into(), child, endpoint, port, restart: Some(restart) })
     }
 }
 

@@ -13,7 +13,7 @@ use protocol::zenoh::{Config, Session};
 use protocol::Keys;
 
 use crate::error::{Error, Result};
-use crate::stages::{wait_all_alive, Access, Launch, Network, Stage};
+use crate::stages::{wait_all_alive, Access, Launch, Network, Stage, Supervised};
 
 /// The running stages.
 pub struct World {
@@ -312,6 +312,23 @@ impl World {
             &self.planner,
         ]);
         all
+    }
+
+    /// Restart every stage (and the monitor) that has exited since the last call, as
+    /// [`Stage::supervise`] does; what happened, per stage. `reach up` calls it twice a second.
+    pub fn supervise(&mut self) -> Vec<(String, Supervised)> {
+        let mut all: Vec<&mut Stage> = vec![&mut self.plant];
+        all.extend(self.bridge.iter_mut());
+        all.extend([
+            &mut self.database,
+            &mut self.human,
+            &mut self.recorder,
+            &mut self.executor,
+            &mut self.learner,
+            &mut self.planner,
+        ]);
+        all.extend(self.monitor.iter_mut());
+        all.into_iter().filter_map(|s| Some((s.name.clone(), s.supervise()?))).collect()
     }
 
     /// Stop every stage; the monitor first, as Ctrl-C would (so its .rrd file is complete).

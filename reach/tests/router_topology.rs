@@ -23,8 +23,13 @@ async fn the_stages_reach_each_other_only_through_the_router() {
         .stdin(Stdio::null())
         .spawn()
         .unwrap();
-    let mut router =
-        Stage { name: "router".into(), child, endpoint: router_endpoint.clone(), port: Some(router_port) };
+    let mut router = Stage {
+        name: "router".into(),
+        child,
+        endpoint: router_endpoint.clone(),
+        port: Some(router_port),
+        restart: None,
+    };
 
     let data = tempfile::tempdir().unwrap();
     let options = WorldOptions {

@@ -374,7 +374,13 @@ async fn the_router_topology_runs_over_tls_and_refuses_strangers() {
         .env("RUST_LOG", "warn")
         .spawn()
         .unwrap();
-    let _router = Stage { name: "router".into(), child, endpoint: router_endpoint.clone(), port: Some(port) };
+    let _router = Stage {
+        name: "router".into(),
+        child,
+        endpoint: router_endpoint.clone(),
+        port: Some(port),
+        restart: None,
+    };
 
     let options = WorldOptions {
         launch: Launch {
