@@ -11,7 +11,9 @@
 use std::time::Duration;
 
 use protocol::client::RobotClient;
-use protocol::msg::robot::{ClockMode, Disturbance, RobotCommand, RobotInfo, RobotMode, RobotState};
+use protocol::msg::robot::{
+    ClockMode, Disturbance, JointLimits, RobotCommand, RobotInfo, RobotMode, RobotState,
+};
 use serde::{Deserialize, Serialize};
 
 use protocol::msg::executor::{Controller, GainsError, RunOptions, RunOutcome, RunSamples, TrackingSummary};
@@ -43,6 +45,29 @@ pub enum RunError {
     StartOutsideLimits { start: Vec<f64>, joint: usize, lower: f64, upper: f64 },
     #[error("bad option: {0}")]
     Options(String),
+    #[error(
+        "approach_speed = {speed} rad/s is faster than joint {joint}'s velocity limit {limit} rad/s: the robot \
+         would refuse the approach's setpoints; ask for at most {limit}"
+    )]
+    ApproachTooFast { speed: f64, joint: usize, limit: f64 },
+}
+
+/// The approach to the start moves a joint at up to `speed` rad/s at its peak ([`MinimumJerk`]): refuse a
+/// speed above any joint's velocity limit before the robot is taken, since the robot refuses setpoints
+/// moving faster than its joints (`protocol::robot_side::command_check`). Limits that are not positive
+/// and finite say nothing and are skipped.
+pub fn check_approach_speed(speed: f64, limits: &[JointLimits]) -> Result<(), RunError> {
+    let slowest = limits
+        .iter()
+        .enumerate()
+        .filter(|(_, l)| l.velocity.is_finite() && l.velocity > 0.0)
+        .min_by(|a, b| a.1.velocity.total_cmp(&b.1.velocity));
+    match slowest {
+        Some((joint, l)) if speed > l.velocity => {
+            Err(RunError::ApproachTooFast { speed, joint, limit: l.velocity })
+        }
+        _ => Ok(()),
+    }
 }
 
 /// What a run needs of a robot: its description, its newest state, states by sequence number, commands,
@@ -164,6 +189,7 @@ pub fn execute_live(
             });
         }
     }
+    check_approach_speed(options.approach_speed, &info.limits)?;
     let period = info.period;
     let mut d = Driver {
         client,
@@ -313,4 +339,30 @@ fn fault(s: &RobotState, q_desired: &[f64], bound: f64, steps: u64) -> Option<St
         }
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn limits(velocities: &[f64]) -> Vec<JointLimits> {
+        velocities
+            .iter()
+            .map(|&velocity| JointLimits { lower: -3.0, upper: 3.0, velocity, effort: 100.0 })
+            .collect()
+    }
+
+    #[test]
+    fn an_approach_faster_than_the_slowest_joint_is_refused_naming_it() {
+        // The LWR 4+'s velocity limits (110/110/128/128/204/184/184 °/s).
+        let lwr = limits(&[1.92, 1.92, 2.23, 2.23, 3.56, 3.21, 3.21]);
+        assert!(check_approach_speed(0.5, &lwr).is_ok());
+        assert!(check_approach_speed(1.92, &lwr).is_ok());
+        match check_approach_speed(2.0, &lwr) {
+            Err(RunError::ApproachTooFast { joint: 0, limit, .. }) => assert_eq!(limit, 1.92),
+            other => panic!("{other:?}"),
+        }
+        // Unknown limits (0 or not finite) do not refuse.
+        assert!(check_approach_speed(10.0, &limits(&[0.0, f64::INFINITY])).is_ok());
+    }
 }
