@@ -6,8 +6,8 @@ mod common;
 use std::time::{Duration, Instant};
 
 use common::plant;
+use protocol::msg::kind::LEASED;
 use protocol::msg::robot::{HoldReason, RobotCommand, RobotMode};
-use protocol::robot_side::lease::LEASED;
 use test_support::session::{connected_to, robot as client};
 
 const WAIT: Duration = Duration::from_secs(5);

@@ -15,12 +15,12 @@ use zenoh::Session;
 use crate::client::RobotClient;
 use crate::codec::{encode_cdr, CdrWriter};
 use crate::keys::Keys;
+use crate::msg::kind::LEASED;
 use crate::msg::robot::{
     ClockMode, CommandKind, Disturbance, GuardSettings, HoldReason, ModeStatus, RobotCommand, RobotInfo,
     RobotMode, RobotState,
 };
 use crate::query::QueryError;
-use crate::robot_side::lease::LEASED;
 
 /// One check's outcome.
 #[derive(Clone, Debug, Serialize)]

@@ -20,11 +20,11 @@ use zenoh::{Session, Wait};
 use crate::codec::{cdr_encoding, check_cdr_encoding, decode_cdr_into, encode_cdr, CdrWriter};
 use crate::error::ProtocolError;
 use crate::keys::Keys;
+use crate::msg::kind::LEASED;
 use crate::msg::robot::{
     schema, ClockMode, Disturbance, ModeRequest, ModeStatus, RobotCommand, RobotInfo, RobotMode, RobotState,
 };
 use crate::query::{get_json_blocking, QueryError};
-use crate::robot_side::lease::LEASED;
 use crate::robot_side::mode_is_commanded;
 use crate::session::{declare_control_publisher, ControlLinkArgs};
 

@@ -81,6 +81,8 @@ pub mod kind {
     pub const FAILED: &str = "failed";
     /// The robot does not offer this (e.g. `reset` on a real robot).
     pub const UNSUPPORTED: &str = "unsupported";
+    /// Another client holds the robot's commanding lease (the message names it).
+    pub const LEASED: &str = "leased";
     /// A recording that does not read as a demonstration (teach recorder).
     pub const INVALID_RECORDING: &str = "invalid_recording";
     /// A bug or a corrupt store: the stage could not do what it should have.

@@ -19,15 +19,12 @@
 use std::hash::{BuildHasher, Hasher};
 use std::time::{Duration, Instant};
 
+use crate::msg::kind::LEASED;
 use crate::msg::robot::{ModeRequest, ModeStatus, RobotMode};
 use crate::msg::ErrorReply;
 
 use super::clock::mode_is_commanded;
 use super::command_check::CommandError;
-
-/// The error kind of a request refused because another client holds the lease (beside those of
-/// [`crate::msg::kind`]).
-pub const LEASED: &str = "leased";
 
 /// Longest owner name accepted [bytes] (it is echoed in every refusal and status).
 pub const MAX_OWNER_LEN: usize = 200;
