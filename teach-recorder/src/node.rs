@@ -144,7 +144,20 @@ impl Recorder {
                 format!("already recording {:?}; stop it first ({})", a.name, self.keys.teach(leaf::STOP)),
             ));
         }
-        match self.db.demonstration(&req.name).await {
+        // Right after the stages start, the database's queryable may not have reached this process yet
+        // (its declaration has not crossed the mesh): zenoh then answers at once with no reply, as the
+        // first teach of 2 of 3 secure `reach paper` runs on an idle machine did. Ask again until the
+        // timeout the error names.
+        let deadline = tokio::time::Instant::now() + self.options.connect_timeout;
+        let found = loop {
+            match self.db.demonstration(&req.name).await {
+                Err(QueryError::NoReply { .. }) if tokio::time::Instant::now() < deadline => {
+                    tokio::time::sleep(Duration::from_millis(100)).await
+                }
+                found => break found,
+            }
+        };
+        match found {
             Ok(_) if !req.overwrite => {
                 return Err(ErrorReply::new(
                     "conflict",
