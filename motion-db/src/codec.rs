@@ -394,6 +394,31 @@ mod tests {
     use super::*;
     use crate::synthetic::SyntheticLibrary;
 
+    /// Found by fuzzing `MotionDatabase::from_bytes`: under a valid checksum, a NaN representative (its
+    /// sibling pruned by a mean of -3e164) left the nearest search no node, and `nearest_node` panicked;
+    /// a tree that leaves no node at a finite distance is now an error.
+    #[test]
+    fn a_tree_of_nan_representatives_answers_nearest_with_an_error() {
+        let library = SyntheticLibrary {
+            dof: 2,
+            samples: 60,
+            time_scales: vec![1.0],
+            hubs: 3,
+            ..SyntheticLibrary::reaching(60)
+        }
+        .library();
+        let mut db = MotionDatabase::build(&library, &crate::BuildParameters::default()).unwrap();
+        db.tree.representative.iter_mut().for_each(|v| *v = f64::NAN);
+        let db = MotionDatabase::from_bytes(&db.to_bytes()).expect("the structure is intact");
+        let level = db.deepest_level();
+        for e in [
+            level.nearest_node(&[0.0; 4]).unwrap_err(),
+            level.nearest_node_brute_force(&[0.0; 4]).unwrap_err(),
+        ] {
+            assert!(e.to_string().contains("no node at a finite distance from the state"), "{e}");
+        }
+    }
+
     /// Found by fuzzing `MotionDatabase::from_bytes`: a dof of 2^63 under a valid checksum overflowed
     /// `2 * dof` (and would have sized every state array).
     #[test]

@@ -359,7 +359,7 @@ impl<'a> Level<'a> {
         self.db.check_state(state)?;
         let query = self.db.clustering_state(state);
         let (id, distance) = nearest::nearest(&self.db.tree, self.graph.level, &query);
-        let index = self.graph.local_index(id).expect("the search returns a node of the level");
+        let index = self.graph.local_index(id).ok_or_else(|| self.no_node_at_a_finite_distance())?;
         Ok(NearestNode { index, node: NodeId(id), distance })
     }
 
@@ -368,8 +368,19 @@ impl<'a> Level<'a> {
         self.db.check_state(state)?;
         let query = self.db.clustering_state(state);
         let (id, distance) = nearest::nearest_brute_force(&self.db.tree, &self.graph.nodes, &query);
-        let index = self.graph.local_index(id).expect("a node of the level");
+        let index = self.graph.local_index(id).ok_or_else(|| self.no_node_at_a_finite_distance())?;
         Ok(NearestNode { index, node: NodeId(id), distance })
+    }
+
+    /// A bounded query ([`MAX_QUERY_MAGNITUDE`]) is at a finite distance from every node a build makes; a
+    /// decoded database whose representatives or bounds are NaN or huge leaves the search no node at all.
+    fn no_node_at_a_finite_distance(&self) -> Error {
+        Error::CorruptMotionDatabase {
+            detail: format!(
+                "level {}: no node at a finite distance from the state (NaN or huge values in the tree)",
+                self.graph.level
+            ),
+        }
     }
 }
 
