@@ -307,11 +307,41 @@ impl McapFile {
     /// checked before their records are used. `mcap::MessageStream` caps nothing: a corrupt length inside a
     /// chunk (one flipped byte of compressed data) made it reserve exabytes and abort the process. What
     /// passes here, the stream then reads with allocations within that cap.
+    ///
+    /// A first pass takes each chunk whole and checks the framing of the records inside an uncompressed
+    /// one ([`check_chunk_framing`]) before the second descends into it (the records outside chunks are
+    /// checked in both, so that a file cut short after a bad one names it).
     fn check_record_lengths(&self) -> Result<(), RecordingError> {
+        use mcap::records::op;
+        for whole_chunks in [true, false] {
+            self.each_record(whole_chunks, |opcode, data| {
+                if opcode == op::CHUNK {
+                    return check_chunk_framing(data)
+                        .map_err(|what| self.format(format!("a chunk of {} bytes: {what}", data.len())));
+                }
+                check_field_lengths(opcode, data).map_err(|field| {
+                    self.format(format!(
+                        "record opcode {opcode:#04x} of {} bytes: its {field} is longer than the record",
+                        data.len()
+                    ))
+                })
+            })?;
+        }
+        Ok(())
+    }
+
+    /// Every record of the file in order, lengths capped at [`MAX_RECORD_BYTES`], chunk CRCs checked before
+    /// their records are used; a chunk as one record (`whole_chunks`) or as the records inside it.
+    fn each_record(
+        &self,
+        whole_chunks: bool,
+        mut f: impl FnMut(u8, &[u8]) -> Result<(), RecordingError>,
+    ) -> Result<(), RecordingError> {
         use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
         let options = LinearReaderOptions::default()
             .with_record_length_limit(MAX_RECORD_BYTES)
-            .with_prevalidate_chunk_crcs(true);
+            .with_prevalidate_chunk_crcs(true)
+            .with_emit_chunks(whole_chunks);
         let mut reader = LinearReader::new_with_options(options);
         let mut at = 0;
         while let Some(event) = reader.next_event() {
@@ -322,14 +352,7 @@ impl McapFile {
                     reader.notify_read(n);
                     at += n;
                 }
-                LinearReadEvent::Record { opcode, data } => {
-                    check_field_lengths(opcode, data).map_err(|field| {
-                        self.format(format!(
-                            "record opcode {opcode:#04x} of {} bytes: its {field} is longer than the record",
-                            data.len()
-                        ))
-                    })?;
-                }
+                LinearReadEvent::Record { opcode, data } => f(opcode, data)?,
             }
         }
         Ok(())
@@ -416,6 +439,47 @@ impl McapFile {
     pub fn bytes(&self) -> Cow<'_, [u8]> {
         Cow::Borrowed(&self.bytes)
     }
+}
+
+/// The records inside an uncompressed chunk (`chunk`: the chunk record's body) each have their opcode, their
+/// length and all their bytes within the chunk's records. The mcap crate's reader subtracts each record's
+/// length from what remains of its chunk unchecked: a record longer than the rest of its chunk wrapped that
+/// count (the file after the chunk then read as its records) or, with overflow checks, panicked. Records in
+/// a compressed chunk are framed in its decompressed bytes, which the reader bounds. `Err` says what
+/// overran.
+fn check_chunk_framing(chunk: &[u8]) -> Result<(), String> {
+    // start and end time, uncompressed size and CRC: 8 + 8 + 8 + 4 bytes, then the compression string.
+    let too_short = || format!("its header is cut short ({} bytes)", chunk.len());
+    let len = |b: &[u8]| u64::from_le_bytes(b.try_into().expect("8 bytes"));
+    let compression_len = chunk.get(28..32).ok_or_else(too_short)?;
+    let compression_len = u32::from_le_bytes(compression_len.try_into().expect("4 bytes")) as usize;
+    let after_compression = 32usize.checked_add(compression_len).ok_or_else(too_short)?;
+    if compression_len > 0 {
+        return Ok(());
+    }
+    let records_len = len(chunk.get(after_compression..after_compression + 8).ok_or_else(too_short)?);
+    let rest = &chunk[after_compression + 8..];
+    let mut records = rest
+        .get(..usize::try_from(records_len).unwrap_or(usize::MAX))
+        .ok_or_else(|| format!("its records claim {records_len} bytes, {} follow its header", rest.len()))?;
+    while !records.is_empty() {
+        let Some((head, body)) = records.split_at_checked(9) else {
+            return Err(format!(
+                "{} bytes at the end of its records, short of a record's opcode and length",
+                records.len()
+            ));
+        };
+        let record_len = len(&head[1..]);
+        if record_len > body.len() as u64 {
+            return Err(format!(
+                "a record (opcode {:#04x}) in it claims {record_len} bytes, {} remain in the chunk",
+                head[0],
+                body.len()
+            ));
+        }
+        records = &body[record_len as usize..];
+    }
+    Ok(())
 }
 
 /// Every length prefix inside an MCAP record (strings, maps, arrays, byte fields: the layouts of the MCAP
@@ -546,6 +610,43 @@ mod tests {
             Err("metadata")
         );
     }
+    /// Found by fuzzing `McapFile::from_bytes`: a record inside an uncompressed chunk claiming more bytes than
+    /// the rest of its chunk made the mcap crate's reader subtract past zero (a panic with overflow checks,
+    /// the bytes after the chunk read as its records without); it is now a format error.
+    #[test]
+    fn a_record_overrunning_its_uncompressed_chunk_is_an_error() {
+        let chunk = |records: &[u8]| {
+            let mut c = vec![0; 16];
+            c.extend_from_slice(&(records.len() as u64).to_le_bytes());
+            c.extend_from_slice(&[0; 8]); // CRC 0 (unchecked) and no compression
+            c.extend_from_slice(&(records.len() as u64).to_le_bytes());
+            c.extend_from_slice(records);
+            c
+        };
+        let mut overrun = vec![mcap::records::op::SCHEMA];
+        overrun.extend_from_slice(&100u64.to_le_bytes());
+        overrun.extend_from_slice(&[1, 0, 0, 0]);
+        let mut bytes = mcap::MAGIC.to_vec();
+        for (op, data) in
+            [(mcap::records::op::HEADER, vec![0; 8]), (mcap::records::op::CHUNK, chunk(&overrun))]
+        {
+            bytes.push(op);
+            bytes.extend_from_slice(&(data.len() as u64).to_le_bytes());
+            bytes.extend_from_slice(&data);
+        }
+        bytes.extend_from_slice(&[0; 64]);
+        let Err(e) = McapFile::from_bytes(bytes, Path::new("x.mcap")) else { panic!("the chunk opened") };
+        let e = e.to_string();
+        assert!(e.contains("a record (opcode 0x03) in it claims 100 bytes, 4 remain in the chunk"), "{e}");
+        let short = check_chunk_framing(&chunk(&[2, 0, 0])).unwrap_err();
+        assert!(short.contains("3 bytes at the end of its records"), "{short}");
+        let mut whole = overrun[..9].to_vec();
+        whole[1] = 4;
+        whole.extend_from_slice(&[1, 0, 0, 0]);
+        assert_eq!(check_chunk_framing(&chunk(&whole)), Ok(()));
+        assert!(check_chunk_framing(&[0; 30]).unwrap_err().contains("cut short"));
+    }
+
     use crate::msg::robot::RobotState;
 
     #[test]
