@@ -24,6 +24,11 @@ pub const DEFAULT_PERIOD: f64 = 0.001;
 /// size the allocation.
 pub const MAX_RESAMPLED_POSITIONS: usize = 5_000_000;
 
+/// The most samples an import resamples a recording to, whatever its joint count: the same 12 minutes at
+/// 1 kHz. A state holds seven vectors besides its joint values (about 300 bytes for one joint), so the
+/// joint-position bound alone let a one-joint CSV of two lines ask for 5e6 states, over 1.5 GB.
+pub const MAX_RESAMPLED_SAMPLES: usize = MAX_RESAMPLED_POSITIONS / 7;
+
 /// Joint positions over time, as read from a file.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Table {
@@ -69,18 +74,19 @@ impl Table {
     }
 
     /// Resample to a uniform `period` from the first to the last time (linear interpolation); refused when
-    /// that would hold more than [`MAX_RESAMPLED_POSITIONS`] joint positions.
+    /// that would hold more than [`MAX_RESAMPLED_SAMPLES`] samples or [`MAX_RESAMPLED_POSITIONS`] joint
+    /// positions.
     pub fn resample(&self, period: f64) -> Result<Table, TeachError> {
         let t0 = self.times[0];
         let t_end = *self.times.last().expect("checked non-empty");
         let dof = self.q[0].len();
         // Counted in f64 first: three lines of CSV may span 10^300 s (or overflow to infinity).
         let count = ((t_end - t0) / period + 1e-9).floor() + 1.0;
-        if count * dof as f64 > MAX_RESAMPLED_POSITIONS as f64 {
+        if count > MAX_RESAMPLED_SAMPLES as f64 || count * dof as f64 > MAX_RESAMPLED_POSITIONS as f64 {
             return Err(bad(format!(
                 "{} s of {dof} joints resampled every {period} s is {count:e} samples; import takes at most \
-                 {MAX_RESAMPLED_POSITIONS} joint positions (e.g. {:.0} s of 7 joints at 1 kHz): trim the \
-                 recording or give a longer --period",
+                 {MAX_RESAMPLED_SAMPLES} samples and {MAX_RESAMPLED_POSITIONS} joint positions (e.g. {:.0} s \
+                 of 7 joints at 1 kHz): trim the recording or give a longer --period",
                 t_end - t0,
                 MAX_RESAMPLED_POSITIONS as f64 / 7.0 * DEFAULT_PERIOD
             )));
@@ -420,6 +426,11 @@ mod tests {
         assert!(t.resample(DEFAULT_PERIOD).is_err());
         let t = parse_csv("-1e308 1\n1e308 2\n", "x.csv").unwrap();
         assert!(t.resample(DEFAULT_PERIOD).is_err(), "a span that overflows to infinity");
+        // Found by fuzzing: two lines of one joint spanning 3297 s, 3.3e6 positions (within their bound)
+        // but as many states, each several vectors: over a gigabyte. Samples are bounded too.
+        let t = parse_csv(" 3 3\n3300 0 ", "x.csv").unwrap();
+        let e = t.resample(DEFAULT_PERIOD).unwrap_err().to_string();
+        assert!(e.contains("3297 s of 1 joints") && e.contains("at most 714285 samples"), "{e}");
         // Within the bound: a minute of 7 joints.
         let t = parse_csv("0 0 0 0 0 0 0 0\n60 1 1 1 1 1 1 1\n", "x.csv").unwrap();
         assert_eq!(t.resample(DEFAULT_PERIOD).unwrap().times.len(), 60_001);
