@@ -52,14 +52,26 @@ fn main() {
     write("cdr_robot_state", "lwr", &cdr(&state(216, 7)));
     write("cdr_robot_state", "one-joint", &cdr(&state(0, 1)));
     write("cdr_tracking_sample", "lwr", &cdr(&tracking(1200, 7)));
-    let mut c = RobotCommand { seq: 42, kind: CommandKind::Impedance, ..Default::default() };
+    // The commanding kinds as a lease holder sends them (a nonzero lease); the step as a lockstep client
+    // without one sends it.
+    let mut c = RobotCommand {
+        seq: 42,
+        lease: 0x5eed_0000_0000_0007,
+        kind: CommandKind::Impedance,
+        ..Default::default()
+    };
     c.q_desired = vec![0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0];
     c.stiffness = vec![1000.0; 7];
     c.damping = vec![0.7; 7];
     c.tau_ff = vec![0.0, 1.5, 0.0, -2.0, 0.0, 0.1, 0.0];
     write("cdr_robot_command", "impedance", &cdr(&c));
-    let torque =
-        RobotCommand { seq: 43, kind: CommandKind::Torque, tau_ff: vec![2.0; 7], ..Default::default() };
+    let torque = RobotCommand {
+        seq: 43,
+        lease: 3,
+        kind: CommandKind::Torque,
+        tau_ff: vec![2.0; 7],
+        ..Default::default()
+    };
     write("cdr_robot_command", "torque", &cdr(&torque));
     write(
         "cdr_robot_command",
