@@ -21,7 +21,7 @@ use protocol::msg::executor::{
 };
 use protocol::msg::ErrorReply;
 use protocol::msg::JobStatus;
-use protocol::query::{query_body, reply_result, QueryError};
+use protocol::query::{ask_until_known, query_body, reply_result, QueryError};
 use protocol::session::{declare_alive, ControlLinkArgs};
 use protocol::zenoh::query::Query;
 use protocol::zenoh::Session;
@@ -93,7 +93,9 @@ impl Executor {
     /// The CMP and the gains its torques were learned for (`None` when its fit report names none: a
     /// synthesized or imported CMP).
     async fn cmp(&self, name: &str) -> Result<(Cmp, Option<Gains>), ErrorReply> {
-        let rec = match self.db.cmp(name).await {
+        // Right after the stages start, the database's queryable may not be known here yet (1 in 4-12
+        // secure real-time runs started at once after the stages failed so, within the 10 s of the query).
+        let rec = match ask_until_known(self.options.connect_timeout, || self.db.cmp(name)).await {
             Ok(r) => r,
             Err(QueryError::Remote { reply, .. }) if reply.kind == "unknown_id" => {
                 let known = match self.db.cmps(None).await {

@@ -89,6 +89,27 @@ pub async fn get_json<Req: Serialize, Resp: DeserializeOwned>(
     }
 }
 
+/// Ask with `ask` again (every 100 ms) while zenoh answers at once with no reply, until `within` has
+/// passed: right after the stages start, a stage's queryable may not have reached this process yet (its
+/// declaration has not crossed the mesh), and zenoh then ends the query at once with no reply — as the
+/// first query of a run or a teach made right after `reach up` or `reach paper` started did. Every other
+/// outcome, and "no reply" past `within`, is returned as it is.
+pub async fn ask_until_known<T, F, Fut>(within: Duration, mut ask: F) -> Result<T, QueryError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, QueryError>>,
+{
+    let deadline = tokio::time::Instant::now() + within;
+    loop {
+        match ask().await {
+            Err(QueryError::NoReply { .. }) if tokio::time::Instant::now() < deadline => {
+                tokio::time::sleep(Duration::from_millis(100)).await
+            }
+            outcome => return outcome,
+        }
+    }
+}
+
 /// [`get_json`] for synchronous callers (control threads); must not be called from a single-threaded
 /// async runtime.
 pub fn get_json_blocking<Req: Serialize, Resp: DeserializeOwned>(

@@ -16,7 +16,7 @@ use protocol::client::RobotClient;
 use protocol::msg::robot::{RobotMode, RobotState};
 use protocol::msg::teach::{leaf, schema, StartRequest, Started, TeachStatus};
 use protocol::msg::ErrorReply;
-use protocol::query::{query_body, reply_json, reply_result, QueryError};
+use protocol::query::{ask_until_known, query_body, reply_json, reply_result, QueryError};
 use protocol::session::declare_alive;
 use protocol::zenoh::Session;
 use protocol::Keys;
@@ -144,19 +144,9 @@ impl Recorder {
                 format!("already recording {:?}; stop it first ({})", a.name, self.keys.teach(leaf::STOP)),
             ));
         }
-        // Right after the stages start, the database's queryable may not have reached this process yet
-        // (its declaration has not crossed the mesh): zenoh then answers at once with no reply, as the
-        // first teach of 2 of 3 secure `reach paper` runs on an idle machine did. Ask again until the
-        // timeout the error names.
-        let deadline = tokio::time::Instant::now() + self.options.connect_timeout;
-        let found = loop {
-            match self.db.demonstration(&req.name).await {
-                Err(QueryError::NoReply { .. }) if tokio::time::Instant::now() < deadline => {
-                    tokio::time::sleep(Duration::from_millis(100)).await
-                }
-                found => break found,
-            }
-        };
+        // Right after the stages start, the database's queryable may not be known here yet (the first
+        // teach of 2 of 3 secure `reach paper` runs on an idle machine failed so).
+        let found = ask_until_known(self.options.connect_timeout, || self.db.demonstration(&req.name)).await;
         match found {
             Ok(_) if !req.overwrite => {
                 return Err(ErrorReply::new(
