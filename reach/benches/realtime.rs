@@ -16,19 +16,28 @@
 //! the bridge its own time per cycle (the KRC's packet in → state out plus the command in → its answer
 //! out), against the target of at most 100 µs p99 added to the command path.
 //!
-//! `cargo build --release --bins && cargo bench -p reach --bench realtime [-- SECONDS] [fri]`
+//! With `observers=N`, the stages start with access control on (as `reach up --realtime` starts them) and
+//! the run is made four times in turn, without observers and with N `reach record` processes attached at
+//! the launcher with its `observer.json5` (every publication under `reach/**` into an MCAP file, as a
+//! dashboard or a recording would): each run's stale periods beside the others', and how many of the
+//! robot's states each observer received of those published while it listened (by their seq).
+//!
+//! `cargo build --release --bins && cargo bench -p reach --bench realtime [-- SECONDS] [fri] [observers=N]`
 
+use std::path::Path;
 use std::time::Duration;
 
 use host_floor::FloorReport;
 use protocol::client::ExecutorClient;
 use protocol::msg::executor::{Controller, RunOptions};
-use protocol::msg::robot::{schema, ModeRequest, ModeStatus};
+use protocol::msg::robot::{schema, ModeRequest, ModeStatus, RobotState};
 use protocol::msg::JobStatus;
 use protocol::query::get_json;
+use protocol::recording::McapFile;
 use reach::experiment::run;
 use reach::stages::{workspace_root, Launch};
 use reach::world::{World, WorldOptions};
+use test_support::process::Process;
 
 /// The target: at most this fraction of the commands missed or late.
 const TARGET: f64 = 0.001;
@@ -62,6 +71,10 @@ async fn main() {
     // `cargo bench` passes `--bench`; a number is the run's length.
     let seconds: f64 = std::env::args().skip(1).find_map(|a| a.parse().ok()).unwrap_or(60.0);
     let fri = std::env::args().skip(1).any(|a| a == "fri");
+    let observers: usize = std::env::args()
+        .skip(1)
+        .find_map(|a| a.strip_prefix("observers=").map(|n| n.parse().expect("observers=N: a count")))
+        .unwrap_or(0);
     let floor = tokio::task::spawn_blocking(|| host_floor("tcp", FLOOR_SECONDS)).await.unwrap();
     println!("host floor (TCP echo): {floor}");
     let zenoh =
@@ -92,6 +105,7 @@ async fn main() {
             log_dir: Some(logs.clone()),
             ..Launch::default()
         },
+        secure: observers > 0,
         ..WorldOptions::default()
     };
     let mut world = World::start(&options).await.expect("the stages start");
@@ -99,6 +113,15 @@ async fn main() {
     test_support::fixtures::store_minimum_jerk(&world.session, &world.keys, "slow", &a, &b, seconds, 1200)
         .await;
     let exec = ExecutorClient::new(&world.session, &world.keys);
+    if observers > 0 {
+        observed(&world, &exec, observers).await;
+        drop(world);
+        let _ = std::fs::remove_dir_all(&data);
+        let floor_after =
+            tokio::task::spawn_blocking(|| host_floor("tcp", FLOOR_AFTER_SECONDS)).await.unwrap();
+        println!("host floor after the runs: {floor_after}");
+        return;
+    }
     let before = status(&world).await;
     let job =
         run(&exec, "slow", 1.0, Controller::High, &RunOptions::default(), false).await.expect("the run");
@@ -158,4 +181,83 @@ async fn main() {
     );
     let name = if fri { "realtime_fri_60s_stale_percent" } else { "realtime_60s_stale_percent" };
     println!("test {name} ... bench: {:.0} ppm (+/- 0)", 1e6 * fraction);
+}
+
+/// The states of an observer's recording: how many, and the seq span they cover (first to last).
+fn states_received(path: &Path, keys: &protocol::Keys) -> (usize, u64) {
+    let file = McapFile::open(path).expect("the observer's recording");
+    let states = file.cdr_messages::<RobotState>(&keys.state()).expect("the recorded states");
+    let span = match (states.first(), states.last()) {
+        (Some((_, a)), Some((_, b))) => b.seq - a.seq + 1,
+        _ => 0,
+    };
+    (states.len(), span)
+}
+
+/// The run four times in turn, without and with `observers` observers attached at the launcher; prints
+/// each run's stale periods and what each observer received.
+async fn observed(world: &World, exec: &ExecutorClient, observers: usize) {
+    let config = world.observer_config.as_ref().expect("access control is on: observer.json5");
+    let config = config.to_str().expect("a UTF-8 path").to_string();
+    let dir = world.data_dir.join("observers");
+    std::fs::create_dir_all(&dir).expect("the observers' directory");
+    let mut fractions = [Vec::new(), Vec::new()];
+    for round in 0..4 {
+        let with = round % 2 == 1;
+        let mut recorders: Vec<(Process, std::path::PathBuf)> = Vec::new();
+        if with {
+            for i in 0..observers {
+                let out = dir.join(format!("round{round}-{i}.mcap"));
+                let args = ["record", "--zenoh-config", &config, "--out", out.to_str().expect("UTF-8")];
+                // Its report (JSON on stdout) is not this bench's output; the file is read below.
+                let p = Process::start_with("reach", &args, |c| {
+                    c.stdout(std::process::Stdio::null());
+                });
+                recorders.push((p, out));
+            }
+            // Attached: each has received states (its file grows past the header).
+            let deadline = std::time::Instant::now() + Duration::from_secs(20);
+            while !recorders.iter().all(|(_, out)| std::fs::metadata(out).is_ok_and(|m| m.len() > 4096)) {
+                assert!(std::time::Instant::now() < deadline, "the observers did not attach within 20 s");
+                tokio::time::sleep(Duration::from_millis(100)).await;
+            }
+        }
+        let before = status(world).await;
+        let job =
+            run(exec, "slow", 1.0, Controller::High, &RunOptions::default(), false).await.expect("the run");
+        let after = status(world).await;
+        assert_eq!(job.status, JobStatus::Completed, "{job:?}");
+        let streamed = after.periods_streamed - before.periods_streamed;
+        let stale = after.periods_stale - before.periods_stale;
+        let fraction = stale as f64 / streamed as f64;
+        fractions[usize::from(with)].push(fraction);
+        let mut received = Vec::new();
+        for (mut p, out) in recorders {
+            p.signal("INT");
+            assert!(
+                p.wait_exit(Duration::from_secs(30)).is_some_and(|s| s.success()),
+                "reach record did not stop"
+            );
+            let (n, span) = states_received(&out, &world.keys);
+            received.push(format!("{n} of {span}"));
+        }
+        println!(
+            "run {}: {} observers: {streamed} periods streamed, {stale} without their command in time ({:.3} %){}",
+            round + 1,
+            if with { observers } else { 0 },
+            100.0 * fraction,
+            if with { format!("; states received by each observer: {}", received.join(", ")) } else { String::new() }
+        );
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    println!(
+        "stale periods: {:.3} % without observers, {:.3} % with {observers} (means of two runs each, in turn)",
+        100.0 * mean(&fractions[0]),
+        100.0 * mean(&fractions[1])
+    );
+    println!(
+        "test realtime_unobserved_stale_percent ... bench: {:.0} ppm (+/- 0)",
+        1e6 * mean(&fractions[0])
+    );
+    println!("test realtime_observed_stale_percent ... bench: {:.0} ppm (+/- 0)", 1e6 * mean(&fractions[1]));
 }
