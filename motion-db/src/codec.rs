@@ -394,11 +394,8 @@ mod tests {
     use super::*;
     use crate::synthetic::SyntheticLibrary;
 
-    /// Found by fuzzing `MotionDatabase::from_bytes`: under a valid checksum, a NaN representative (its
-    /// sibling pruned by a mean of -3e164) left the nearest search no node, and `nearest_node` panicked;
-    /// a tree that leaves no node at a finite distance is now an error.
-    #[test]
-    fn a_tree_of_nan_representatives_answers_nearest_with_an_error() {
+    /// A two-joint database of three hubs, built as the database builds one.
+    fn small_database() -> MotionDatabase {
         let library = SyntheticLibrary {
             dof: 2,
             samples: 60,
@@ -407,7 +404,15 @@ mod tests {
             ..SyntheticLibrary::reaching(60)
         }
         .library();
-        let mut db = MotionDatabase::build(&library, &crate::BuildParameters::default()).unwrap();
+        MotionDatabase::build(&library, &crate::BuildParameters::default()).unwrap()
+    }
+
+    /// Found by fuzzing `MotionDatabase::from_bytes`: under a valid checksum, a NaN representative (its
+    /// sibling pruned by a mean of -3e164) left the nearest search no node, and `nearest_node` panicked;
+    /// a tree that leaves no node at a finite distance is now an error.
+    #[test]
+    fn a_tree_of_nan_representatives_answers_nearest_with_an_error() {
+        let mut db = small_database();
         db.tree.representative.iter_mut().for_each(|v| *v = f64::NAN);
         let db = MotionDatabase::from_bytes(&db.to_bytes()).expect("the structure is intact");
         let level = db.deepest_level();
@@ -423,15 +428,7 @@ mod tests {
     /// `2 * dof` (and would have sized every state array).
     #[test]
     fn a_dof_the_bytes_cannot_hold_is_corrupt() {
-        let library = SyntheticLibrary {
-            dof: 2,
-            samples: 60,
-            time_scales: vec![1.0],
-            hubs: 3,
-            ..SyntheticLibrary::reaching(60)
-        }
-        .library();
-        let bytes = MotionDatabase::build(&library, &crate::BuildParameters::default()).unwrap().to_bytes();
+        let bytes = small_database().to_bytes();
         // dof follows the magic, the version and the parameters (f64, f64, u32, u32, f64).
         let at = MAGIC.len() + 4 + 8 + 8 + 4 + 4 + 8;
         assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 2);

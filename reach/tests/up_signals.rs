@@ -1,8 +1,8 @@
 //! `reach up` stops every stage it started on SIGTERM as on Ctrl-C (SIGTERM once left six orphans), and
 //! starts a stage that died again.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Command, Stdio};
+use std::io::{BufRead, BufReader, Lines};
+use std::process::{Child, ChildStderr, Command, Stdio};
 use std::time::{Duration, Instant};
 
 /// Processes whose command line mentions `needle` (here: the test's own data directory).
@@ -19,8 +19,9 @@ fn processes_mentioning(needle: &str) -> Vec<u32> {
     found
 }
 
-#[test]
-fn sigterm_stops_reach_up_and_every_stage() {
+/// `reach up` on a fresh data directory, once every stage is up: (the directory, its data directory's
+/// path, the process, the rest of its stderr).
+fn start_up() -> (tempfile::TempDir, String, Child, Lines<BufReader<ChildStderr>>) {
     let dir = tempfile::tempdir().unwrap();
     let data = dir.path().join("data");
     let data = data.to_str().unwrap().to_string();
@@ -34,6 +35,12 @@ fn sigterm_stops_reach_up_and_every_stage() {
     let mut lines = BufReader::new(up.stderr.take().unwrap()).lines();
     let ready = lines.by_ref().map_while(Result::ok).any(|l| l.contains("every stage is up"));
     assert!(ready, "reach up did not come up");
+    (dir, data, up, lines)
+}
+
+#[test]
+fn sigterm_stops_reach_up_and_every_stage() {
+    let (_dir, data, mut up, lines) = start_up();
     // Keep draining its stderr, so that nothing it or a stage logs can block on a full pipe.
     std::thread::spawn(move || lines.for_each(drop));
     // The database is started with the data directory on its command line.
@@ -67,19 +74,7 @@ fn process_named(comm: &str, needle: &str) -> Option<u32> {
 /// mesh (its liveliness token is back, seen by an observer attached with `observer.json5`).
 #[test]
 fn a_stage_that_dies_is_started_again() {
-    let dir = tempfile::tempdir().unwrap();
-    let data = dir.path().join("data");
-    let data = data.to_str().unwrap().to_string();
-    let mut up = Command::new(env!("CARGO_BIN_EXE_reach"))
-        .args(["up", "--listen", "tcp/127.0.0.1:0", "--data-dir", &data])
-        .current_dir(reach::stages::workspace_root())
-        .env("RUST_LOG", "warn")
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut lines = BufReader::new(up.stderr.take().unwrap()).lines();
-    let ready = lines.by_ref().map_while(Result::ok).any(|l| l.contains("every stage is up"));
-    assert!(ready, "reach up did not come up");
+    let (_dir, data, mut up, lines) = start_up();
     let (tx, rx) = std::sync::mpsc::channel::<String>();
     std::thread::spawn(move || {
         for l in lines.map_while(Result::ok) {
