@@ -609,24 +609,10 @@ async fn a_stopped_database_answers_timeout_in_time_and_answers_again_when_conti
     }
     for stop in stops {
         db.timeout = Duration::from_secs(1);
-        db_process.signal("STOP");
-        let stopped = std::time::Instant::now();
-        while stopped.elapsed() < stop {
-            let (r, took) = ask(&db).await;
-            let e = r.expect_err("a stopped process answered");
-            let reply = e.error_reply();
-            assert!(
-                reply.kind == protocol::msg::kind::TIMEOUT || reply.kind == protocol::msg::kind::UNAVAILABLE,
-                "stopped {:?}: {e} ({reply:?})",
-                stopped.elapsed()
-            );
-            assert_ne!(reply.error, "Timeout", "zenoh's bare reply reached the caller");
-            assert!(
-                took <= db.timeout + Duration::from_millis(300),
-                "answered after {took:?} for a 1 s timeout: {e}"
-            );
-        }
-        db_process.signal("CONT");
+        test_support::process::ask_while_stopped(&db_process, stop, db.timeout, || async {
+            db.demonstrations().await.map(|d| d.len())
+        })
+        .await;
         let resumed = std::time::Instant::now();
         db.timeout = Duration::from_secs(2);
         let back = loop {

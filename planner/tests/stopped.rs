@@ -13,11 +13,10 @@
 use std::time::{Duration, Instant};
 
 use protocol::client::PlannerClient;
-use protocol::msg::kind;
 use protocol::msg::planner::{Endpoint, PlanRequest};
 use protocol::query::QueryError;
 use protocol::Keys;
-use test_support::process::Process;
+use test_support::process::{ask_while_stopped, Process};
 
 fn request() -> PlanRequest {
     PlanRequest {
@@ -57,31 +56,8 @@ async fn a_stopped_planner_answers_timeout_in_time_and_answers_again_when_contin
     // 2 s within zenoh's lease; 12 s beyond it (the links close, the liveliness token goes).
     for stop in [Duration::from_secs(2), Duration::from_secs(12)] {
         client.timeout = Duration::from_secs(1);
-        planner.signal("STOP");
-        let stopped = Instant::now();
-        let mut asked = 0;
-        while stopped.elapsed() < stop {
-            let t = Instant::now();
-            let r = client.plan(&request()).await;
-            let took = t.elapsed();
-            let e = r.expect_err("a stopped planner answered");
-            let reply = e.error_reply();
-            assert!(
-                matches!(e, QueryError::Timeout { .. } | QueryError::NoReply { .. })
-                    && (reply.kind == kind::TIMEOUT || reply.kind == kind::UNAVAILABLE),
-                "stopped {:?}: {e} ({reply:?})",
-                stopped.elapsed()
-            );
-            assert_ne!(reply.error, "Timeout", "zenoh's bare reply reached the caller");
-            assert!(
-                took <= client.timeout + Duration::from_millis(300),
-                "answered after {took:?} for 1 s: {e}"
-            );
-            asked += 1;
-            // Once the lease closed the link, "no reply" comes at once: ask at a client's pace.
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        }
-        planner.signal("CONT");
+        let req = request();
+        let asked = ask_while_stopped(&planner, stop, client.timeout, || client.plan(&req)).await;
         let resumed = Instant::now();
         client.timeout = Duration::from_secs(2);
         let back = loop {

@@ -114,3 +114,44 @@ impl Drop for Process {
         self.kill();
     }
 }
+
+/// Stop `process` (SIGSTOP) for `stop`, asking with `ask` all the while (at a client's pace: once the
+/// lease closed the link, "no reply" comes at once), then continue it (SIGCONT). Every answer must be the
+/// client's own `timeout` or `unavailable` — never zenoh's bare "Timeout", never a reply — within
+/// `timeout` + 0.3 s. Returns how many times it asked.
+pub async fn ask_while_stopped<T, F, Fut>(
+    process: &Process,
+    stop: Duration,
+    timeout: Duration,
+    mut ask: F,
+) -> usize
+where
+    T: std::fmt::Debug,
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, protocol::query::QueryError>>,
+{
+    use protocol::msg::kind;
+    use protocol::query::QueryError;
+    process.signal("STOP");
+    let stopped = Instant::now();
+    let mut asked = 0;
+    while stopped.elapsed() < stop {
+        let t = Instant::now();
+        let r = ask().await;
+        let took = t.elapsed();
+        let e = r.expect_err("a stopped process answered");
+        let reply = e.error_reply();
+        assert!(
+            matches!(e, QueryError::Timeout { .. } | QueryError::NoReply { .. })
+                && (reply.kind == kind::TIMEOUT || reply.kind == kind::UNAVAILABLE),
+            "stopped {:?}: {e} ({reply:?})",
+            stopped.elapsed()
+        );
+        assert_ne!(reply.error, "Timeout", "zenoh's bare reply reached the caller");
+        assert!(took <= timeout + Duration::from_millis(300), "answered after {took:?} for {timeout:?}: {e}");
+        asked += 1;
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    process.signal("CONT");
+    asked
+}
