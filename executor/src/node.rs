@@ -93,7 +93,7 @@ impl Executor {
     /// The CMP and the gains its torques were learned for (`None` when its fit report names none: a
     /// synthesized or imported CMP).
     async fn cmp(&self, name: &str) -> Result<(Cmp, Option<Gains>), ErrorReply> {
-        // Right after the stages start, the database's queryable may not be known here yet (1 in 4-12
+        // Right after the stages start, the database's queryable may not be known here yet (2 of 15
         // secure real-time runs started at once after the stages failed so, within the 10 s of the query).
         let rec = match ask_until_known(self.options.connect_timeout, || self.db.cmp(name)).await {
             Ok(r) => r,
