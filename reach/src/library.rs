@@ -88,7 +88,8 @@ pub struct PairRow {
     pub plan: Option<Planned>,
     /// Σ of the means of the synthesized movement with C_low + τ_ff [1e-5 rad²].
     pub sum_mean: Option<f64>,
-    /// The mean Σ of its two demonstrations at the same κ and method [1e-5 rad²].
+    /// The mean Σ of its two demonstrations at the same κ and method, run just before and just after it
+    /// ([`BesideRun`]) [1e-5 rad²].
     pub demo_sum_mean: Option<f64>,
     /// Why it was not planned or not run.
     pub reason: Option<String>,
@@ -112,7 +113,7 @@ pub struct ConfigurationRow {
     pub status: Status,
     pub plan: Option<Planned>,
     pub sum_mean: Option<f64>,
-    /// The mean Σ of the two demonstrations it was drawn near, at κ = 1.
+    /// The mean Σ of the two demonstrations it was drawn near, at κ = 1, run just before and just after it.
     pub demo_sum_mean: Option<f64>,
     pub reason: Option<String>,
 }
@@ -405,83 +406,212 @@ pub fn pair_name(from: &str, to: &str) -> String {
     format!("{from}-to-{to}")
 }
 
-/// The mean Σ of two demonstrations at κ (`demo_sums` keyed by name and κ's bits).
-fn demo_mean(demo_sums: &BTreeMap<(String, u64), f64>, a: &str, b: &str, kappa: f64) -> Option<f64> {
-    let get = |n: &str| demo_sums.get(&(n.to_string(), kappa.to_bits())).copied();
-    Some(0.5 * (get(a)? + get(b)?))
+/// A synthesized movement's run and its references: the demonstration the movement starts on, run just
+/// before it, and the one it ends on, run just after it, at the same κ with C_low + τ_ff (the last method).
+///
+/// The references are run beside the movement, not once for the whole library, because the plant's
+/// friction drifts (`friction_variation`: 5 %, Ornstein–Uhlenbeck with a 30 s correlation time in robot
+/// time, docs/plant.md): one movement run again minutes later, with the same desired path and torque, errs
+/// up to ~3x more or less. Runs next to each other meet nearly the same friction, so their ratio measures
+/// the synthesis, not the drift.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BesideRun {
+    /// The synthesized CMP's name.
+    pub cmp: String,
+    pub kappa: f64,
+    /// The demonstrations run before and after it.
+    pub before: String,
+    pub after: String,
+    /// Keep the run's samples (a path of the library figure).
+    pub samples: bool,
+}
+
+/// What a [`BesideRun`] gave.
+#[derive(Clone, Debug)]
+pub struct Ran {
+    /// The movement's Σ (and its samples if asked), or why it did not run.
+    pub outcome: std::result::Result<(f64, Option<RunSamples>), (Status, String)>,
+    /// The mean Σ of the runs before and after it [1e-5 rad²] (`None` when the movement did not run).
+    pub reference: Option<f64>,
+}
+
+/// An order of `pairs` (from, to) in which, wherever the data allows, each pair starts on the
+/// demonstration the one before it ended on, so that one reference run serves as the "after" of one pair
+/// and the "before" of the next: a greedy walk taking at each step the first remaining pair that leaves
+/// where the walk stands, else the first remaining pair. Returns indices into `pairs`.
+pub fn chained(pairs: &[(&str, &str)]) -> Vec<usize> {
+    let mut left: Vec<usize> = (0..pairs.len()).collect();
+    let mut order = Vec::with_capacity(pairs.len());
+    let mut at: Option<&str> = None;
+    while !left.is_empty() {
+        let k = left.iter().position(|&p| Some(pairs[p].0) == at).unwrap_or(0);
+        let p = left.remove(k);
+        at = Some(pairs[p].1);
+        order.push(p);
+    }
+    order
+}
+
+/// A pair's plan, or why it has none.
+pub struct PairPlan {
+    pub from: String,
+    pub to: String,
+    pub plan: std::result::Result<PlanReply, String>,
 }
 
 impl Library<'_> {
-    /// Synthesize and run the pair `from` → `to` at every κ (a demonstration to itself, `from == to`: at
-    /// κ = 1 only); `done` are pairs already planned and run (Table I's Task12 and Task21: their plan and
-    /// Σ per κ), reused instead of run again. Returns the rows and, when `draw`, the κ = 1 desired path
-    /// with its switches.
-    pub async fn pair(
-        &self,
-        from: &str,
-        to: &str,
-        demo_sums: &BTreeMap<(String, u64), f64>,
-        done: Option<(&PlanReply, &[f64])>,
-        draw: bool,
-    ) -> Result<(Vec<PairRow>, Option<JointPath>)> {
-        let row = |kappa: Option<f64>, status, plan, sum_mean, reason| PairRow {
-            from: from.into(),
-            to: to.into(),
-            kappa,
-            status,
-            plan,
-            sum_mean,
-            demo_sum_mean: kappa.and_then(|k| demo_mean(demo_sums, from, to, k)),
-            reason,
-        };
-        if let Some((reply, sums)) = done {
-            let plan = Some(Planned::of(reply));
-            let rows =
-                self.kappas.iter().zip(sums).map(|(&k, &s)| row(Some(k), Status::Ok, plan, Some(s), None));
-            return Ok((rows.collect(), None));
-        }
-        let name = pair_name(from, to);
+    /// Plan the movement from the start of `from` to the end of `to`, stored as [`pair_name`] (`Err`:
+    /// the planner's `no_path` reason).
+    pub async fn plan_pair(&self, from: &str, to: &str) -> Result<PairPlan> {
         let req = PlanRequest {
             from: Endpoint::Start(from.into()),
             to: Endpoint::Final(to.into()),
             kappa: 1.0,
             level: LevelChoice::Auto,
             all_kappas: true,
-            name: Some(name.clone()),
+            name: Some(pair_name(from, to)),
             store: true,
         };
-        let reply = match plan_or_no_path(self.planner, &req).await? {
-            Ok(reply) => reply,
-            Err(reason) => return Ok((vec![row(None, Status::NoPath, None, None, Some(reason))], None)),
-        };
-        let plan = Some(Planned::of(&reply));
-        let mut rows = Vec::new();
-        let mut path = None;
-        let kappas = if from == to { &[1.0][..] } else { self.kappas };
-        for &kappa in kappas {
-            match run_synthesized(self, &name, kappa, draw && kappa == 1.0).await? {
-                Ok((sum, samples)) => {
-                    if let Some(samples) = samples {
-                        path = Some(synthesized_path(format!("{from} → {to}"), &reply, &samples));
-                    }
-                    rows.push(row(Some(kappa), Status::Ok, plan, Some(sum), None));
+        Ok(PairPlan { from: from.into(), to: to.into(), plan: plan_or_no_path(self.planner, &req).await? })
+    }
+
+    /// Σ of demonstration `name` run with C_low + τ_ff at κ: a reference (a demonstration that ran before
+    /// and now does not complete is the experiment's error).
+    async fn reference(&self, name: &str, kappa: f64) -> Result<f64> {
+        let c = Controller::LowWithFeedForward;
+        let mut job = crate::experiment::completed(
+            crate::experiment::run(self.executor, name, kappa, c, &self.options, false).await?,
+        )?;
+        job.tracking.take().map(|t| t.sum_mean).ok_or_else(|| {
+            Error::failed(format!("{name} at κ = {kappa}"), "completed without tracking statistics")
+        })
+    }
+
+    /// Run `runs` in turn, each between its references ([`BesideRun`]); a reference run just made for the
+    /// same demonstration and κ (the previous run's "after") is the next one's "before".
+    pub async fn run_beside(&self, runs: &[BesideRun], mut tell: impl FnMut(&BesideRun)) -> Result<Vec<Ran>> {
+        let mut out = Vec::with_capacity(runs.len());
+        let mut last: Option<(String, u64, f64)> = None;
+        for r in runs {
+            let before = match &last {
+                Some((name, kappa, sum)) if *name == r.before && *kappa == r.kappa.to_bits() => *sum,
+                _ => self.reference(&r.before, r.kappa).await?,
+            };
+            tell(r);
+            let outcome = run_synthesized(self, &r.cmp, r.kappa, r.samples).await?;
+            last = None;
+            let mut reference = None;
+            if outcome.is_ok() {
+                let after = self.reference(&r.after, r.kappa).await?;
+                reference = Some(0.5 * (before + after));
+                last = Some((r.after.clone(), r.kappa.to_bits(), after));
+            }
+            out.push(Ran { outcome, reference });
+        }
+        Ok(out)
+    }
+
+    /// The rows of planned pairs at every κ (`plans`; a demonstration to itself, `from == to`, at κ = 1
+    /// only): the found ones run beside their demonstrations, the κ passes in turn and within each the
+    /// pairs [`chained`]; the rows in the order of `plans`, then κ. `drawn(i)`: the label under which the
+    /// κ = 1 path of `plans[i]` is returned for the library figure (with its switches), if it is drawn.
+    /// `tell(run, k, of)` before the k-th synthesized run of `of`.
+    pub async fn run_pairs(
+        &self,
+        plans: &[PairPlan],
+        drawn: impl Fn(usize) -> Option<String>,
+        mut tell: impl FnMut(&BesideRun, usize, usize),
+    ) -> Result<(Vec<PairRow>, Vec<JointPath>)> {
+        let found: Vec<usize> = (0..plans.len()).filter(|&i| plans[i].plan.is_ok()).collect();
+        let ends: Vec<(&str, &str)> =
+            found.iter().map(|&i| (plans[i].from.as_str(), plans[i].to.as_str())).collect();
+        let order: Vec<usize> = chained(&ends).into_iter().map(|k| found[k]).collect();
+        let mut runs = Vec::new();
+        let mut which = Vec::new();
+        for &kappa in self.kappas {
+            for &i in &order {
+                let p = &plans[i];
+                if p.from == p.to && kappa != 1.0 {
+                    continue;
                 }
-                Err((status, why)) => rows.push(row(Some(kappa), status, plan, None, Some(why))),
+                runs.push(BesideRun {
+                    cmp: pair_name(&p.from, &p.to),
+                    kappa,
+                    before: p.from.clone(),
+                    after: p.to.clone(),
+                    samples: kappa == 1.0 && drawn(i).is_some(),
+                });
+                which.push(i);
             }
         }
-        Ok((rows, path))
+        let total = runs.len();
+        let mut done = 0;
+        let ran = self
+            .run_beside(&runs, |r| {
+                done += 1;
+                tell(r, done, total)
+            })
+            .await?;
+        let mut rows: Vec<Vec<(usize, PairRow)>> = vec![Vec::new(); plans.len()];
+        let mut paths: Vec<(usize, JointPath)> = Vec::new();
+        for ((r, ran), &i) in runs.iter().zip(ran).zip(&which) {
+            let p = &plans[i];
+            let reply = p.plan.as_ref().expect("only found pairs run");
+            let mut row = PairRow {
+                from: p.from.clone(),
+                to: p.to.clone(),
+                kappa: Some(r.kappa),
+                status: Status::Ok,
+                plan: Some(Planned::of(reply)),
+                sum_mean: None,
+                demo_sum_mean: ran.reference,
+                reason: None,
+            };
+            match ran.outcome {
+                Ok((sum, samples)) => {
+                    row.sum_mean = Some(sum);
+                    if let (Some(samples), Some(label)) = (samples, drawn(i)) {
+                        paths.push((i, synthesized_path(label, reply, &samples)));
+                    }
+                }
+                Err((status, why)) => (row.status, row.reason) = (status, Some(why)),
+            }
+            let k = self.kappas.iter().position(|&k| k == r.kappa).unwrap_or(0);
+            rows[i].push((k, row));
+        }
+        let mut out = Vec::new();
+        for (i, p) in plans.iter().enumerate() {
+            match &p.plan {
+                Err(reason) => out.push(PairRow {
+                    from: p.from.clone(),
+                    to: p.to.clone(),
+                    kappa: None,
+                    status: Status::NoPath,
+                    plan: None,
+                    sum_mean: None,
+                    demo_sum_mean: None,
+                    reason: Some(reason.clone()),
+                }),
+                Ok(_) => {
+                    rows[i].sort_by_key(|(k, _)| *k);
+                    out.extend(rows[i].drain(..).map(|(_, row)| row));
+                }
+            }
+        }
+        paths.sort_by_key(|(i, _)| *i);
+        Ok((out, paths.into_iter().map(|(_, p)| p).collect()))
     }
 
     /// Plan and run `count` start/goal configurations drawn near the library (seeded by `seed`): each a
     /// demonstrated position (`paths`: the demonstrations' desired paths at κ = 1, labelled with their
     /// names) at a random time of a random demonstration — the start in the first half of one, the goal in
-    /// the second half of one — offset per joint by N(0, [`CONFIGURATION_SPREAD`]).
+    /// the second half of one — offset per joint by N(0, [`CONFIGURATION_SPREAD`]); a found one runs beside
+    /// the two demonstrations it was drawn near ([`BesideRun`]).
     pub async fn configurations(
         &self,
         count: usize,
         seed: u64,
         paths: &[JointPath],
-        demo_sums: &BTreeMap<(String, u64), f64>,
         mut tell: impl FnMut(String),
     ) -> Result<Vec<ConfigurationRow>> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -520,7 +650,7 @@ impl Library<'_> {
             };
             let mut row = ConfigurationRow {
                 index,
-                demo_sum_mean: demo_mean(demo_sums, &near_start, &near_goal, 1.0),
+                demo_sum_mean: None,
                 near: (near_start, near_goal),
                 start,
                 goal,
@@ -533,7 +663,17 @@ impl Library<'_> {
                 Err(reason) => row.reason = Some(reason),
                 Ok(reply) => {
                     row.plan = Some(Planned::of(&reply));
-                    match run_synthesized(self, &name, 1.0, false).await? {
+                    let run = BesideRun {
+                        cmp: name,
+                        kappa: 1.0,
+                        before: row.near.0.clone(),
+                        after: row.near.1.clone(),
+                        samples: false,
+                    };
+                    let ran = self.run_beside(std::slice::from_ref(&run), |_| ()).await?;
+                    let ran = ran.into_iter().next().expect("one run, one result");
+                    row.demo_sum_mean = ran.reference;
+                    match ran.outcome {
                         Ok((sum, _)) => (row.status, row.sum_mean) = (Status::Ok, Some(sum)),
                         Err((status, why)) => (row.status, row.reason) = (status, Some(why)),
                     }
@@ -640,6 +780,31 @@ mod tests {
             "{s}"
         );
         assert!(s.contains("min 1.00, median 1.40, 90th percentile 3.00, max 5.00; ≤ 2.5 on 7 rows (70 %), ≤ 4 on 9 (90 %)"), "{s}");
+    }
+
+    /// The reference runs a walk in `order` needs: one before each pair that does not start where the
+    /// previous one ended, and one after every pair.
+    fn references(pairs: &[(&str, &str)], order: &[usize]) -> usize {
+        let breaks = order.windows(2).filter(|w| pairs[w[0]].1 != pairs[w[1]].0).count();
+        2 * order.len() - (order.len().saturating_sub(1) - breaks)
+    }
+
+    #[test]
+    fn chained_pairs_share_their_reference_runs_and_each_pair_is_run_once() {
+        // Three demonstrations of one corridor (every ordered pair found) and two of another.
+        let pairs =
+            [("a", "b"), ("a", "c"), ("b", "a"), ("b", "c"), ("c", "a"), ("c", "b"), ("e", "f"), ("f", "e")];
+        let order = chained(&pairs);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, (0..pairs.len()).collect::<Vec<_>>(), "{order:?}");
+        // In the given order every pair needs its own two references (16) but for the 2 that happen to
+        // chain; walked (a → b → a → c → a, b → c → b, e → f → e), the 8 runs need 8 + 3: one after
+        // each, one before each walk.
+        assert_eq!(references(&pairs, &(0..pairs.len()).collect::<Vec<_>>()), 14);
+        assert_eq!(references(&pairs, &order), 11, "{order:?}");
+        assert_eq!(order[..2], [0, 2], "a → b, then b → a: the first pair leaving b");
+        assert!(chained(&[]).is_empty());
     }
 
     #[test]

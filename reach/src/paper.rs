@@ -192,18 +192,14 @@ pub async fn run_paper(
         options: RunOptions { reset_to_start: true, ..RunOptions::default() },
     };
     let (n, nk, nm) = (all.len(), o.kappas.len(), o.feedforward.len());
-    let steps = n
-        + 2 * 2
-        + nm * (n + 2 * nk + 1 + 2 * (1 + nk))
-        + (n - 2) * nk
-        + (n * (n - 1) - 2)
-        + n
-        + o.configurations
-        + 1;
+    let steps =
+        n + 2 * 2 + nm * (n + 2 * nk + 1 + 2 * (1 + nk)) + (n - 2) + n * (n - 1) + o.configurations + 1;
+    // Grows by the synthesized runs once the pairs are planned (which are found is known only then).
+    let steps = std::cell::Cell::new(steps);
     let mut step = 0;
     let mut tell = |what: String| {
         step += 1;
-        progress(&Progress { step, steps, what });
+        progress(&Progress { step, steps: steps.get(), what });
     };
     let mut traces = Vec::new();
     let mut keep = |task: &str, synthesized, controller, feedforward, kappa, job: &mut RunJob| {
@@ -245,11 +241,9 @@ pub async fn run_paper(
         high_low.push(sums);
     }
     let c = Controller::LowWithFeedForward;
-    // The last method's Σ of every demonstration per κ (name, κ's bits), its κ = 1 desired paths, and
-    // its Task12 and Task21 (plan, Σ per κ) by (from, to): the library's references and reused rows.
-    let mut demo_sums: BTreeMap<(String, u64), f64> = BTreeMap::new();
+    // The last method's κ = 1 desired path of every demonstration (the library figure's bands, and where
+    // its configurations are drawn).
     let mut demo_paths: BTreeMap<String, JointPath> = BTreeMap::new();
-    let mut done: BTreeMap<(usize, usize), (PlanReply, Vec<f64>)> = BTreeMap::new();
     for (mi, &method) in o.feedforward.iter().enumerate() {
         let label = method.label();
         let library_method = mi + 1 == nm;
@@ -283,9 +277,6 @@ pub async fn run_paper(
                 }
                 keep(task, false, c, Some(method), kappa, &mut job);
                 let t = tracking(&mut job, task)?;
-                if library_method {
-                    demo_sums.insert((m.name.clone(), kappa.to_bits()), t.sum_mean);
-                }
                 if kappa == 1.0 {
                     demonstrated.push(t.sum_mean);
                     checks.push(Check {
@@ -300,18 +291,11 @@ pub async fn run_paper(
         }
         if library_method {
             for m in &all[2..] {
-                for &kappa in &o.kappas {
-                    tell(format!("{} with C_low+tau_ff ({label}) at κ = {kappa} (the library)", m.name));
-                    let mut job =
-                        completed(run(&exec, &m.name, kappa, c, &lib.options, kappa == 1.0).await?)?;
-                    if let Some(samples) = &job.samples {
-                        demo_paths.insert(
-                            m.name.clone(),
-                            JointPath::desired(&m.name, PathKind::Demonstrated, samples),
-                        );
-                    }
-                    demo_sums
-                        .insert((m.name.clone(), kappa.to_bits()), tracking(&mut job, &m.name)?.sum_mean);
+                tell(format!("{} with C_low+tau_ff ({label}) at κ = 1 (its path, for the library)", m.name));
+                let job = completed(run(&exec, &m.name, 1.0, c, &lib.options, true).await?)?;
+                if let Some(samples) = &job.samples {
+                    demo_paths
+                        .insert(m.name.clone(), JointPath::desired(&m.name, PathKind::Demonstrated, samples));
                 }
             }
         }
@@ -381,14 +365,12 @@ pub async fn run_paper(
                 bound: "≤ 1.5".into(),
                 ok: worst <= 1.5 * least,
             });
-            if library_method {
-                done.insert((i, j), (reply.clone(), sums));
-            }
             plans.push((task.to_string(), method, reply));
         }
     }
-    // The library: every ordered pair with the last method's database (Table I's two reused), then the
-    // configurations drawn near it.
+    // The library: every ordered pair with the last method's database, each run beside its
+    // demonstrations, every demonstration synthesized from its own nodes, then the configurations drawn
+    // near it.
     let mut library = LibraryResult {
         method: last.label().into(),
         demonstrations: all.iter().map(|m| m.name.clone()).collect(),
@@ -396,44 +378,50 @@ pub async fn run_paper(
         demonstrated_paths: all.iter().filter_map(|m| demo_paths.remove(&m.name)).collect(),
         ..LibraryResult::default()
     };
-    for (task, (i, j)) in [("Task12", (0, 1)), ("Task21", (1, 0))] {
-        let trace = traces.iter().find(|t| t.task == task && t.feedforward == Some(last) && t.kappa == 1.0);
-        if let (Some(t), Some((reply, _))) = (trace, done.get(&(i, j))) {
-            let label = format!("{} → {} ({task})", all[i].name, all[j].name);
-            library.synthesized_paths.push(library::synthesized_path(label, reply, &t.samples));
-        }
-    }
-    let mut drawn_from: BTreeSet<usize> = [0, 1].into();
-    let mut pair = 0;
+    let mut pair_plans = Vec::with_capacity(n * (n - 1));
     for i in 0..n {
         for j in (0..n).filter(|&j| j != i) {
-            pair += 1;
             let (from, to) = (&all[i].name, &all[j].name);
-            let reused = done.get(&(i, j)).map(|(reply, sums)| (reply, sums.as_slice()));
-            if reused.is_none() {
-                tell(format!(
-                    "synthesizing {from} → {to} (pair {pair} of {}) and running it at κ = {:?}",
-                    n * (n - 1),
-                    o.kappas
-                ));
-            }
-            let draw =
-                library.synthesized_paths.len() < library::DRAWN_SYNTHESIZED && !drawn_from.contains(&i);
-            let (pair_rows, path) = lib.pair(from, to, &demo_sums, reused, draw).await?;
-            if let Some(path) = path {
-                drawn_from.insert(i);
-                library.synthesized_paths.push(path);
-            }
-            library.pairs.extend(pair_rows);
+            tell(format!("planning {from} → {to} (pair {} of {})", pair_plans.len() + 1, n * (n - 1)));
+            pair_plans.push((i, j, lib.plan_pair(from, to).await?));
         }
     }
-    for m in &all {
-        tell(format!("resynthesizing {} from its own nodes and running it at κ = 1", m.name));
-        library.resynthesized.extend(lib.pair(&m.name, &m.name, &demo_sums, None, false).await?.0);
+    // Drawn on the library figure: Table I's two pairs, then the first found pair from each further
+    // demonstration, at most `DRAWN_SYNTHESIZED`.
+    let mut labels: BTreeMap<usize, String> = BTreeMap::new();
+    let mut drawn_from: BTreeSet<usize> = BTreeSet::new();
+    for (task, (i, j)) in [("Task12", (0, 1)), ("Task21", (1, 0))] {
+        if let Some(k) = pair_plans.iter().position(|p| (p.0, p.1) == (i, j) && p.2.plan.is_ok()) {
+            labels.insert(k, format!("{} → {} ({task})", all[i].name, all[j].name));
+        }
     }
-    library.configurations = lib
-        .configurations(o.configurations, o.seed, &library.demonstrated_paths, &demo_sums, &mut tell)
-        .await?;
+    drawn_from.extend([0, 1]);
+    for (k, (i, j, p)) in pair_plans.iter().enumerate() {
+        if labels.len() < library::DRAWN_SYNTHESIZED && p.plan.is_ok() && drawn_from.insert(*i) {
+            labels.insert(k, format!("{} → {}", all[*i].name, all[*j].name));
+        }
+    }
+    let pair_plans: Vec<library::PairPlan> = pair_plans.into_iter().map(|(_, _, p)| p).collect();
+    let found = pair_plans.iter().filter(|p| p.plan.is_ok()).count();
+    steps.set(steps.get() + found * nk);
+    let beside = |r: &library::BesideRun, k: usize, of: usize| {
+        format!(
+            "running {} at κ = {} (synthesized run {k} of {of}), beside {} before and {} after",
+            r.cmp, r.kappa, r.before, r.after
+        )
+    };
+    let (pairs, paths) =
+        lib.run_pairs(&pair_plans, |k| labels.get(&k).cloned(), |r, k, of| tell(beside(r, k, of))).await?;
+    library.pairs = pairs;
+    library.synthesized_paths = paths;
+    let mut own = Vec::with_capacity(n);
+    for m in &all {
+        own.push(lib.plan_pair(&m.name, &m.name).await?);
+    }
+    steps.set(steps.get() + own.iter().filter(|p| p.plan.is_ok()).count());
+    library.resynthesized = lib.run_pairs(&own, |_| None, |r, k, of| tell(beside(r, k, of))).await?.0;
+    library.configurations =
+        lib.configurations(o.configurations, o.seed, &library.demonstrated_paths, &mut tell).await?;
     // The same row once more, at the end: how far the simulated arm repeats itself over the experiment
     // (friction drift, sensor noise) — the scale on which two rows' difference means anything.
     tell(format!("Task1 ({}) with C_low+tau_ff ({}) at κ = 1 again", movements[0].name, last.label()));
