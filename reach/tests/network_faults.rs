@@ -509,6 +509,19 @@ async fn real_time_holds_the_arm_cleanly_when_the_robots_link_loses_packets() {
     let file = McapFile::open(&d.data.path().join("robot-side.mcap")).unwrap();
     let states: Vec<(u64, RobotState)> = file.cdr_messages::<RobotState>(&d.keys.state()).unwrap();
     let from = if reached { burst_start } else { run_start };
+    let after = states.iter().position(|(t, _)| *t >= unix_ns(from)).expect("states after the start");
+    if !reached && states[after..].iter().all(|(_, s)| s.mode != RobotMode::Impedance) {
+        // A stall of the lossy link before the executor's first command reached the robot: the arm never
+        // left the hold it was put in (the run aborts on its state timeout). Clean too: held still.
+        let fastest = states[after..].iter().map(|(_, s)| max_abs(&s.qd)).fold(0.0, f64::max);
+        eprintln!(
+            "real time, {base_loss} ‰ loss on the robot's link: a stall before the first command kept the \
+             arm in its hold ({} states after the run's start, |qd| ≤ {fastest:.2e} rad/s); run aborted: {reason}",
+            states.len() - after
+        );
+        assert!(fastest < 1e-3, "the arm moved in its hold: {fastest} rad/s");
+        return;
+    }
     let hold = check_hold(&states, unix_ns(from), &info);
     let arm = format!(
         "{} periods after the last command's setpoint (watchdog {watchdog:?}); |qd| max {:.3} rad/s at \
