@@ -39,6 +39,24 @@ pub fn zenoh_config(args: &CommonArgs) -> Result<Config, ProtocolError> {
     Ok(config)
 }
 
+/// Whether `session` is connected to another zenoh node (a router or a peer) within `timeout`. A session
+/// whose every connection is refused (a deployment with access control and no credentials, or nothing
+/// at the endpoint) opens all the same and only retries in the background: a client that must reach
+/// others asks this first instead of waiting on silence.
+pub async fn reaches_others(session: &Session, timeout: Duration) -> bool {
+    let deadline = tokio::time::Instant::now() + timeout;
+    loop {
+        let info = session.info();
+        if info.routers_zid().await.next().is_some() || info.peers_zid().await.next().is_some() {
+            return true;
+        }
+        if tokio::time::Instant::now() >= deadline {
+            return false;
+        }
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
 /// Open the session described by `args`.
 pub async fn open(args: &CommonArgs) -> Result<Session, ProtocolError> {
     let config = zenoh_config(args)?;
@@ -278,5 +296,10 @@ mod tests {
             assert!(tokio::time::Instant::now() < deadline, "no session through {held}");
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
+        assert!(reaches_others(&client, Duration::from_secs(1)).await);
+        // Nobody listens on a released port: a session connecting there reaches no one.
+        let gone = LoopbackEndpoint::reserve().unwrap().to_string();
+        let alone = open_loopback(None, &[gone]).await.unwrap();
+        assert!(!reaches_others(&alone, Duration::from_millis(300)).await);
     }
 }

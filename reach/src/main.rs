@@ -371,6 +371,17 @@ async fn main() -> anyhow::Result<()> {
             }
             let keys = zenoh.keys()?;
             let session = protocol::session::open(&zenoh).await?;
+            // A recorder attached to nothing records nothing: say so instead of writing an empty file.
+            if zenoh.listen.is_empty()
+                && !protocol::session::reaches_others(&session, std::time::Duration::from_secs(5)).await
+            {
+                anyhow::bail!(
+                    "nothing answered at {} within 5 s: no deployment there, or one with access control that \
+                     refused this session (attach with --zenoh-config <DATA_DIR>/access/observer.json5, which \
+                     `reach up` writes)",
+                    if zenoh.connect.is_empty() { "the --zenoh-config endpoints".to_string() } else { zenoh.connect.join(", ") }
+                );
+            }
             let stop = async move {
                 match duration {
                     Some(d) => {

@@ -64,3 +64,22 @@ async fn a_run_is_recorded_with_a_schema_on_every_channel() {
         assert!(c["schema_bytes"].as_u64().unwrap() > 0, "{c}");
     }
 }
+
+#[test]
+fn a_recorder_that_reaches_no_deployment_fails_and_writes_nothing() {
+    // Nobody listens on a released loopback port: what a recorder meets at a deployment with access control
+    // when it has no credentials (every connection refused) as much as where none runs.
+    let endpoint = protocol::session::LoopbackEndpoint::reserve().unwrap().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("nothing.mcap");
+    let run = std::process::Command::new(env!("CARGO_BIN_EXE_reach"))
+        .args(["record", "--connect", &endpoint, "--duration", "30", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "{stderr}");
+    assert!(stderr.contains(&format!("nothing answered at {endpoint} within 5 s")), "{stderr}");
+    assert!(stderr.contains("--zenoh-config <DATA_DIR>/access/observer.json5"), "{stderr}");
+    assert!(!out.exists(), "an empty recording was written");
+}
