@@ -124,7 +124,8 @@ enum Command {
     Up(WorldArgs),
     /// The paper's experiment: teach → learn torques at κ = 1, 2, 3 → Table I's upper half → motion
     /// database → plan Task12 and Task21 → execute them at every κ → the whole library (every ordered pair
-    /// of demonstrations synthesized and run at every κ, configurations drawn near it) → report.
+    /// of demonstrations synthesized and run at every κ beside its two demonstrations, configurations drawn
+    /// near it) → report.
     Paper {
         #[command(flatten)]
         world: WorldArgs,
@@ -163,7 +164,8 @@ enum Command {
     },
     /// Record every publication under reach/** into one MCAP file (schemas on every channel) until Ctrl-C
     /// or --duration; attach with --connect (default tcp/127.0.0.1:7447, where `reach up` listens), and
-    /// to a deployment with access control with `--zenoh-config <DATA_DIR>/access/observer.json5`.
+    /// to a deployment with access control with `--zenoh-config <DATA_DIR>/access/observer.json5`. Exits 1
+    /// if it reaches no router or peer within 5 s (without --listen).
     Record {
         #[command(flatten)]
         zenoh: protocol::CommonArgs,
