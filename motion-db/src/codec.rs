@@ -315,6 +315,24 @@ impl MotionDatabase {
         ] {
             check(len == expected, &format!("{what} has {len} entries, expected {expected}"))?;
         }
+        // Every statistic a search or a plan computes with is a number: a NaN or an infinity in them is a
+        // corrupt file, refused here rather than met later by the nearest-node search or a synthesis.
+        // The slabs alone are unbounded at the root (−∞, ∞), never NaN.
+        for (values, what) in [
+            (&t.mean_distance, "mean_distance"),
+            (&t.bounding_radius, "bounding_radius"),
+            (&t.mean_phase, "mean_phase"),
+            (&t.mean_state, "mean_state"),
+            (&t.representative, "representative"),
+            (&t.split_normal, "split_normal"),
+            (&t.mean_torque, "mean_torque"),
+            (&t.mean_duration, "mean_duration"),
+        ] {
+            if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+                return Err(corrupt(format!("{what}[{i}] is {}, not a finite number", values[i])));
+            }
+        }
+        check(!t.slab.iter().any(|x| x.is_nan()), "a slab bound is NaN")?;
         check(t.level[0] == 1 && t.parent[0] == NONE, "node 0 is not the root")?;
         let total: usize = self.demonstrations.iter().map(|d| d.samples).sum();
         check(t.sample_count[0] as usize == total, "root sample count differs from the demonstrations")?;
@@ -408,13 +426,25 @@ mod tests {
     }
 
     /// Found by fuzzing `MotionDatabase::from_bytes`: under a valid checksum, a NaN representative (its
-    /// sibling pruned by a mean of -3e164) left the nearest search no node, and `nearest_node` panicked;
-    /// a tree that leaves no node at a finite distance is now an error.
+    /// sibling pruned by a mean of -3e164) left the nearest search no node, and `nearest_node` panicked.
+    /// Decoding now refuses a non-finite statistic, and the search still errs on a tree that leaves no node
+    /// at a finite distance.
     #[test]
-    fn a_tree_of_nan_representatives_answers_nearest_with_an_error() {
+    fn a_tree_of_nan_representatives_is_corrupt_and_the_search_errs_on_one() {
         let mut db = small_database();
         db.tree.representative.iter_mut().for_each(|v| *v = f64::NAN);
-        let db = MotionDatabase::from_bytes(&db.to_bytes()).expect("the structure is intact");
+        let e = MotionDatabase::from_bytes(&db.to_bytes()).unwrap_err();
+        assert!(
+            matches!(e, Error::CorruptMotionDatabase { .. })
+                && e.to_string().contains("representative[0] is NaN"),
+            "{e}"
+        );
+        db.tree.mean_state[3] = f64::INFINITY;
+        db.tree.representative.iter_mut().for_each(|v| *v = 0.0);
+        let e = MotionDatabase::from_bytes(&db.to_bytes()).unwrap_err();
+        assert!(e.to_string().contains("mean_state[3] is inf"), "{e}");
+        db.tree.mean_state[3] = 0.0;
+        db.tree.representative.iter_mut().for_each(|v| *v = f64::NAN);
         let level = db.deepest_level();
         for e in [
             level.nearest_node(&[0.0; 4]).unwrap_err(),
