@@ -478,13 +478,13 @@ impl Library<'_> {
     /// Σ of demonstration `name` run with C_low + τ_ff at κ: a reference (a demonstration that ran before
     /// and now does not complete is the experiment's error).
     async fn reference(&self, name: &str, kappa: f64) -> Result<f64> {
-        let c = Controller::LowWithFeedForward;
-        let mut job = crate::experiment::completed(
-            crate::experiment::run(self.executor, name, kappa, c, &self.options, false).await?,
-        )?;
-        job.tracking.take().map(|t| t.sum_mean).ok_or_else(|| {
-            Error::failed(format!("{name} at κ = {kappa}"), "completed without tracking statistics")
-        })
+        match run_synthesized(self, name, kappa, false).await? {
+            Ok((sum, _)) => Ok(sum),
+            Err((status, why)) => Err(Error::failed(
+                format!("{name} at κ = {kappa} (a reference)"),
+                format!("{}: {why}", status.as_str()),
+            )),
+        }
     }
 
     /// Run `runs` in turn, each between its references ([`BesideRun`]); a reference run just made for the
@@ -552,7 +552,8 @@ impl Library<'_> {
                 tell(r, done, total)
             })
             .await?;
-        let mut rows: Vec<Vec<(usize, PairRow)>> = vec![Vec::new(); plans.len()];
+        // The κ passes run in turn, so each plan's rows arrive in κ order.
+        let mut rows: Vec<Vec<PairRow>> = vec![Vec::new(); plans.len()];
         let mut paths: Vec<(usize, JointPath)> = Vec::new();
         for ((r, ran), &i) in runs.iter().zip(ran).zip(&which) {
             let p = &plans[i];
@@ -576,8 +577,7 @@ impl Library<'_> {
                 }
                 Err((status, why)) => (row.status, row.reason) = (status, Some(why)),
             }
-            let k = self.kappas.iter().position(|&k| k == r.kappa).unwrap_or(0);
-            rows[i].push((k, row));
+            rows[i].push(row);
         }
         let mut out = Vec::new();
         for (i, p) in plans.iter().enumerate() {
@@ -592,10 +592,7 @@ impl Library<'_> {
                     demo_sum_mean: None,
                     reason: Some(reason.clone()),
                 }),
-                Ok(_) => {
-                    rows[i].sort_by_key(|(k, _)| *k);
-                    out.extend(rows[i].drain(..).map(|(_, row)| row));
-                }
+                Ok(_) => out.append(&mut rows[i]),
             }
         }
         paths.sort_by_key(|(i, _)| *i);

@@ -389,13 +389,12 @@ pub async fn run_paper(
     // Drawn on the library figure: Table I's two pairs, then the first found pair from each further
     // demonstration, at most `DRAWN_SYNTHESIZED`.
     let mut labels: BTreeMap<usize, String> = BTreeMap::new();
-    let mut drawn_from: BTreeSet<usize> = BTreeSet::new();
     for (task, (i, j)) in [("Task12", (0, 1)), ("Task21", (1, 0))] {
         if let Some(k) = pair_plans.iter().position(|p| (p.0, p.1) == (i, j) && p.2.plan.is_ok()) {
             labels.insert(k, format!("{} → {} ({task})", all[i].name, all[j].name));
         }
     }
-    drawn_from.extend([0, 1]);
+    let mut drawn_from: BTreeSet<usize> = [0, 1].into();
     for (k, (i, j, p)) in pair_plans.iter().enumerate() {
         if labels.len() < library::DRAWN_SYNTHESIZED && p.plan.is_ok() && drawn_from.insert(*i) {
             labels.insert(k, format!("{} → {}", all[*i].name, all[*j].name));
